@@ -1,0 +1,193 @@
+"""The controller interface: a pure function from one robot's local view to a velocity.
+
+A controller never steps physics and never reads global state.  It sees only
+what robot i can know under Assumption 2 of the paper: its own position,
+radius and camera data (its visibility polygon VP_i, whose straight edges are
+either walls of ∂A it sees or frontiers), and what the robots inside its
+communication disc B_c^i (radius r_i + R_max, eq. 12) send it: their
+positions, radii and visibility polygons.  R_max, the largest sensing radius in
+the swarm, is a constant every robot is configured with.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from sim.coverage import Density
+from sim.environment import Environment
+from sim.visibility import Visibility, visibility
+
+__all__ = [
+    "Controller",
+    "LocalView",
+    "communication_neighbours",
+    "limit_speed",
+    "local_view",
+    "local_views",
+    "validate_robots",
+]
+
+
+@dataclass(frozen=True, eq=False)
+class LocalView:
+    """Everything robot ``index`` knows when it computes its control input.
+
+    Attributes
+    ----------
+    index : int
+        The robot's label (used only in messages and for tie-breaks).
+    position : ndarray, shape (2,)
+    radius : float
+        Sensing radius r_i; ``math.inf`` for an unlimited sensor.
+    visibility : Visibility
+        Its own visibility polygon VP_i with frontiers (what its camera sees).
+    neighbour_ids : tuple of int
+        Robots j ≠ i with ‖x_j − x_i‖ ≤ r_i + R_max (the set B_c^i of eq. 12).
+    neighbour_positions : ndarray, shape (k, 2)
+    neighbour_radii : ndarray, shape (k,)
+    neighbour_visibility : tuple of Visibility
+        The visibility polygons the neighbours broadcast.
+    r_max : float
+        R_max, the largest finite sensing radius of the swarm.
+    r_inf : float
+        The common radius R_∞ ≥ diam(conv A) that stands for an unlimited sensor
+        in power distances (study 5 of the paper).
+    density : Density or None
+        φ; ``None`` is the uniform density.
+    boundary_tangent : ndarray, shape (2,) or None
+        The unit tangent of ∂A at x_i when x_i lies on ∂A (needed by the
+        projection of eqs. 30-31), else ``None``.
+    boundary_normal : ndarray, shape (2,) or None
+        The outward unit normal of ∂A at x_i when x_i lies on ∂A (at a corner,
+        the normal of the cone of feasible directions; see ``project_at_boundary``).
+    """
+
+    index: int
+    position: np.ndarray
+    radius: float
+    visibility: Visibility
+    neighbour_ids: tuple
+    neighbour_positions: np.ndarray
+    neighbour_radii: np.ndarray
+    neighbour_visibility: tuple
+    r_max: float
+    r_inf: float
+    density: Density | None = None
+    boundary_edges: np.ndarray | None = None
+
+
+class Controller(Protocol):
+    """A control law: ``u_i = controller(view)``."""
+
+    def __call__(self, view: LocalView) -> np.ndarray: ...
+
+
+def validate_robots(env: Environment, positions, radii) -> tuple[np.ndarray, np.ndarray]:
+    """Check robot positions and radii; return them as float arrays.
+
+    Raises ``ValueError`` naming the robot for a NaN position, a position
+    outside A, or a radius that is not positive.
+
+    Examples
+    --------
+    >>> env = Environment([(0, 0), (1, 0), (1, 1), (0, 1)])
+    >>> validate_robots(env, [(0.5, 0.5)], [0.0])
+    Traceback (most recent call last):
+    ...
+    ValueError: robot 0: sensing radius must be positive, got 0.0
+    """
+    x = np.asarray(positions, dtype=float)
+    r = np.asarray(radii, dtype=float).reshape(-1)
+    if x.ndim != 2 or x.shape[1] != 2:
+        raise ValueError(f"positions must have shape (n, 2), got {x.shape}")
+    if len(r) != len(x):
+        raise ValueError(f"{len(x)} positions but {len(r)} radii")
+    for i, (p, ri) in enumerate(zip(x, r, strict=True)):
+        if not np.isfinite(p).all():
+            raise ValueError(f"robot {i}: position {p.tolist()} is not finite")
+        if not (ri > 0):
+            raise ValueError(f"robot {i}: sensing radius must be positive, got {ri}")
+        if not env.contains(p):
+            raise ValueError(f"robot {i}: position {p.tolist()} is outside the environment {env.name!r}")
+    return x, r
+
+
+def unlimited_radius(env: Environment) -> float:
+    """R_∞: the common stand-in radius for unlimited sensors, larger than diam(conv A)."""
+    return 2.0 * env.diameter
+
+
+def effective_radii(env: Environment, radii) -> np.ndarray:
+    """Radii with ``inf`` replaced by the common R_∞ (see :func:`unlimited_radius`)."""
+    r = np.asarray(radii, dtype=float)
+    return np.where(np.isinf(r), unlimited_radius(env), r)
+
+
+def communication_neighbours(positions, radii, i: int, r_max: float) -> np.ndarray:
+    """Indices j ≠ i inside robot i's communication disc B_c^i (eq. 12), radius r_i + R_max."""
+    x = np.asarray(positions, dtype=float)
+    d = np.hypot(*(x - x[i]).T)
+    mask = d <= radii[i] + r_max
+    mask[i] = False
+    return np.flatnonzero(mask)
+
+
+def local_view(
+    env: Environment,
+    positions,
+    radii,
+    i: int,
+    density: Density | None = None,
+    visibilities: Sequence[Visibility] | None = None,
+) -> LocalView:
+    """Robot i's local view, built from the global state by the world (never by a controller)."""
+    x = np.asarray(positions, dtype=float)
+    r = effective_radii(env, radii)
+    r_max = float(r.max())
+    vis = visibilities if visibilities is not None else [None] * len(x)
+    nb = communication_neighbours(x, r, i, r_max)
+
+    def vis_of(j):
+        return vis[j] if vis[j] is not None else visibility(env, x[j])
+
+    return LocalView(
+        index=i,
+        position=x[i].copy(),
+        radius=float(r[i]),
+        visibility=vis_of(i),
+        neighbour_ids=tuple(int(j) for j in nb),
+        neighbour_positions=x[nb].copy(),
+        neighbour_radii=r[nb].copy(),
+        neighbour_visibility=tuple(vis_of(j) for j in nb),
+        r_max=r_max,
+        r_inf=unlimited_radius(env),
+        density=density,
+    )
+
+
+def local_views(env, positions, radii, density=None) -> list[LocalView]:
+    """All n local views, sharing one visibility computation per robot."""
+    x = np.asarray(positions, dtype=float)
+    vis = [visibility(env, p) for p in x]
+    return [local_view(env, x, radii, i, density, vis) for i in range(len(x))]
+
+
+def limit_speed(u: np.ndarray, gain: float, max_speed: float) -> np.ndarray:
+    """``gain * u``, scaled down (keeping its direction) so its norm is at most ``max_speed``.
+
+    Examples
+    --------
+    >>> limit_speed(np.array([3.0, 4.0]), gain=1.0, max_speed=1.0).tolist()
+    [0.6, 0.8]
+    """
+    v = gain * np.asarray(u, dtype=float)
+    n = math.hypot(*v)
+    return v if n <= max_speed or n == 0 else v * (max_speed / n)
+
+
+Policy = Callable[[LocalView], np.ndarray]
