@@ -48,7 +48,9 @@ def _clean_ring(coords, where: str) -> np.ndarray:
         keep[0] = True if len(ring) == 1 else keep[0]
         ring = ring[keep]
     if len(np.unique(ring, axis=0)) < 3:
-        raise InvalidEnvironment(f"{where}: needs at least 3 distinct vertices, has {len(np.unique(ring, axis=0))}")
+        raise InvalidEnvironment(
+            f"{where}: needs at least 3 distinct vertices, has {len(np.unique(ring, axis=0))}"
+        )
     return ring
 
 
