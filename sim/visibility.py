@@ -691,8 +691,9 @@ def _region_polygon(region: ArcRegion, max_error: float):
                 break
         if len(ring) >= 3:
             rings.append(np.array(ring))
-    shells = [shapely.Polygon(g) for g in rings if _ring_area(g) > 0]
-    holes = [shapely.Polygon(g) for g in rings if _ring_area(g) < 0]
+    # Rings that touch themselves (cells whose parts meet at a point) are repaired, not dropped.
+    shells = [shapely.make_valid(shapely.Polygon(g)) for g in rings if _ring_area(g) > 0]
+    holes = [shapely.make_valid(shapely.Polygon(g)) for g in rings if _ring_area(g) < 0]
     poly = shapely.union_all(shells) if shells else shapely.Polygon()
     if holes:
         poly = poly.difference(shapely.union_all(holes))
@@ -809,10 +810,12 @@ def _pair_arcs(exits, entries):
     tn = np.arctan2(entries[:, 1], entries[:, 0])
     order = np.argsort(tn)
     tn_sorted = tn[order]
-    k = np.searchsorted(tn_sorted, te, side="left") % len(tn_sorted)
+    # An entry within round-off before an exit is the same touching point: no arc, not a full turn.
+    slack = 1e-12
+    k = np.searchsorted(tn_sorted, te - slack, side="left") % len(tn_sorted)
     t1 = tn_sorted[k]
-    t1 = np.where(t1 < te, t1 + TWO_PI, t1)
-    keep = t1 > te
+    t1 = np.where(t1 < te - slack, t1 + TWO_PI, t1)
+    keep = t1 > te + slack
     return np.column_stack([te[keep], t1[keep]])
 
 
