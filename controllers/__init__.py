@@ -1,0 +1,51 @@
+"""Control layer: the power diagrams and the coverage laws.
+
+Every law is a frozen dataclass, callable on one robot's
+:class:`controllers.base.LocalView`; :func:`make` builds one from a kind name
+and a parameter table (as read from a scenario file).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+
+__all__ = ["KINDS", "make"]
+
+KINDS = {
+    "visibility-power": ("controllers.visibility_power", "VisibilityPowerController"),
+    "euclidean-power": ("controllers.euclidean_power", "EuclideanPowerController"),
+    "unlimited-visibility": ("controllers.unlimited_visibility", "UnlimitedVisibilityController"),
+    "geodesic-power": ("controllers.geodesic_power", "GeodesicPowerController"),
+}
+"""Controller kind → (module, class).  Modules are imported on first use."""
+
+
+def controller_class(kind: str):
+    """The class for ``kind``; ``ValueError`` naming the kind if it is unknown."""
+    try:
+        module, name = KINDS[kind]
+    except KeyError:
+        raise ValueError(f"unknown controller kind {kind!r}; known: {', '.join(sorted(KINDS))}") from None
+    return getattr(importlib.import_module(module), name)
+
+
+def make(kind: str, params: dict | None = None):
+    """Build the controller ``kind`` from ``params``, rejecting unknown parameters.
+
+    Examples
+    --------
+    >>> make("visibility-power", {"gain": 2.0})
+    VisibilityPowerController(gain=2.0, max_speed=0.2, unlimited=False)
+    >>> make("visibility-power", {"gian": 2.0})
+    Traceback (most recent call last):
+    ...
+    ValueError: controller 'visibility-power': unknown parameter 'gian'; known: gain, max_speed, unlimited
+    """
+    cls = controller_class(kind)
+    params = dict(params or {})
+    known = [f.name for f in dataclasses.fields(cls) if f.init]
+    for key in params:
+        if key not in known:
+            raise ValueError(f"controller {kind!r}: unknown parameter {key!r}; known: {', '.join(known)}")
+    return cls(**params)

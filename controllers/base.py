@@ -18,7 +18,7 @@ from typing import Protocol
 
 import numpy as np
 
-from sim.coverage import Density
+from sim.coverage import Density, effective_radii
 from sim.environment import Environment
 from sim.visibility import Visibility, visibility
 
@@ -57,14 +57,15 @@ class LocalView:
     r_inf : float
         The common radius R_∞ ≥ diam(conv A) that stands for an unlimited sensor
         in power distances (study 5 of the paper).
+    area : float
+        |A|, the normalising constant of the uniform density φ = 1/|A| (a
+        scalar every robot is configured with, not a map).
     density : Density or None
         φ; ``None`` is the uniform density.
-    boundary_tangent : ndarray, shape (2,) or None
-        The unit tangent of ∂A at x_i when x_i lies on ∂A (needed by the
-        projection of eqs. 30-31), else ``None``.
-    boundary_normal : ndarray, shape (2,) or None
-        The outward unit normal of ∂A at x_i when x_i lies on ∂A (at a corner,
-        the normal of the cone of feasible directions; see ``project_at_boundary``).
+
+    Whether x_i lies on ∂A, and the tangent there (eqs. 30-31), is read from
+    the robot's own visibility polygon: a robot on ∂A is a vertex of VP_i,
+    between two wall pieces.
     """
 
     index: int
@@ -77,8 +78,8 @@ class LocalView:
     neighbour_visibility: tuple
     r_max: float
     r_inf: float
+    area: float
     density: Density | None = None
-    boundary_edges: np.ndarray | None = None
 
 
 class Controller(Protocol):
@@ -119,13 +120,7 @@ def validate_robots(env: Environment, positions, radii) -> tuple[np.ndarray, np.
 
 def unlimited_radius(env: Environment) -> float:
     """R_∞: the common stand-in radius for unlimited sensors, larger than diam(conv A)."""
-    return 2.0 * env.diameter
-
-
-def effective_radii(env: Environment, radii) -> np.ndarray:
-    """Radii with ``inf`` replaced by the common R_∞ (see :func:`unlimited_radius`)."""
-    r = np.asarray(radii, dtype=float)
-    return np.where(np.isinf(r), unlimited_radius(env), r)
+    return float(effective_radii(env, [math.inf])[0])
 
 
 def communication_neighbours(positions, radii, i: int, r_max: float) -> np.ndarray:
@@ -166,15 +161,16 @@ def local_view(
         neighbour_visibility=tuple(vis_of(j) for j in nb),
         r_max=r_max,
         r_inf=unlimited_radius(env),
+        area=env.area,
         density=density,
     )
 
 
 def local_views(env, positions, radii, density=None) -> list[LocalView]:
     """All n local views, sharing one visibility computation per robot."""
-    x = np.asarray(positions, dtype=float)
+    x, r = validate_robots(env, positions, radii)
     vis = [visibility(env, p) for p in x]
-    return [local_view(env, x, radii, i, density, vis) for i in range(len(x))]
+    return [local_view(env, x, r, i, density, vis) for i in range(len(x))]
 
 
 def limit_speed(u: np.ndarray, gain: float, max_speed: float) -> np.ndarray:
