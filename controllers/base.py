@@ -140,24 +140,38 @@ def local_view(
     density: Density | None = None,
     visibilities: Sequence[Visibility] | None = None,
 ) -> LocalView:
-    """Robot i's local view, built from the global state by the world (never by a controller)."""
+    """Robot i's local view, built from the global state by the world (never by a controller).
+
+    Examples
+    --------
+    >>> env = Environment([(0, 0), (4, 0), (4, 4), (0, 4)])
+    >>> view = local_view(env, [(1, 1), (1.5, 1), (3.5, 3.5)], [0.2, 0.3, 0.3], 0)
+    >>> view.neighbour_ids  # robot 2 is beyond r_0 + R_max = 0.5
+    (1,)
+    """
     x = np.asarray(positions, dtype=float)
     r = effective_radii(env, radii)
+    d = np.hypot(*(x - x[i]).T)
+    return _view(env, x, r, i, d, density, visibilities)
+
+
+def _view(env, x, r, i, d, density, visibilities) -> LocalView:
     r_max = float(r.max())
-    vis = visibilities if visibilities is not None else [None] * len(x)
-    nb = communication_neighbours(x, r, i, r_max)
+    mask = d <= r[i] + r_max
+    mask[i] = False
+    nb = np.flatnonzero(mask)
 
     def vis_of(j):
-        return vis[j] if vis[j] is not None else visibility(env, x[j])
+        return visibilities[j] if visibilities is not None else visibility(env, x[j])
 
     return LocalView(
         index=i,
         position=x[i].copy(),
         radius=float(r[i]),
         visibility=vis_of(i),
-        neighbour_ids=tuple(int(j) for j in nb),
-        neighbour_positions=x[nb].copy(),
-        neighbour_radii=r[nb].copy(),
+        neighbour_ids=tuple(nb.tolist()),
+        neighbour_positions=x[nb],
+        neighbour_radii=r[nb],
         neighbour_visibility=tuple(vis_of(j) for j in nb),
         r_max=r_max,
         r_inf=unlimited_radius(env),
@@ -166,11 +180,13 @@ def local_view(
     )
 
 
-def local_views(env, positions, radii, density=None) -> list[LocalView]:
+def local_views(env, positions, radii, density=None, visibilities=None) -> list[LocalView]:
     """All n local views, sharing one visibility computation per robot."""
     x, r = validate_robots(env, positions, radii)
-    vis = [visibility(env, p) for p in x]
-    return [local_view(env, x, r, i, density, vis) for i in range(len(x))]
+    r = effective_radii(env, r)
+    vis = visibilities if visibilities is not None else [visibility(env, p) for p in x]
+    d = np.hypot(x[:, None, 0] - x[None, :, 0], x[:, None, 1] - x[None, :, 1])
+    return [_view(env, x, r, i, d[i], density, vis) for i in range(len(x))]
 
 
 def limit_speed(u: np.ndarray, gain: float, max_speed: float) -> np.ndarray:

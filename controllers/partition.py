@@ -33,7 +33,8 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from sim.coverage import effective_radii
+from sim import _kernels
+from sim.coverage import effective_radii, overlap_lists, pack
 from sim.environment import Environment
 from sim.visibility import FRONTIER, ArcRegion, Visibility, clip_rings_to_disc, visibility
 
@@ -233,7 +234,9 @@ def _candidate_lines(env, vis_i, xi, ri, others):
         n = 2.0 * d
         c = float(xi @ xi - xj @ xj - ri * ri + rj * rj)
         norm = math.hypot(*n)
-        rows.append((n[None] / norm, np.array([c / norm]), np.array([shared_label(j)]), np.full((1, 2), np.nan)))
+        rows.append(
+            (n[None] / norm, np.array([c / norm]), np.array([shared_label(j)]), np.full((1, 2), np.nan))
+        )
     for j, _xj, _rj, vj in others:
         fr = vj.frontiers
         if fr:
@@ -265,10 +268,12 @@ def _assign_frontier_owner(region, reflex, xi, others):
     return ArcRegion(region.center, region.radius, region.segments, lab, region.arcs, region.area)
 
 
-def cell(env: Environment, i: int, positions, radii, visibilities=None) -> Cell:
-    """Robot i's cell, computed as robot i does in Algorithm 1: from the robots in B_c^i only.
+def cell_by_overlay(env: Environment, i: int, positions, radii, visibilities=None) -> Cell:
+    """Robot i's cell by polygon overlay (GEOS) and an exact circle clip: a slow reference.
 
-    ``radii`` may contain ``math.inf``; it is replaced by R_∞ (see the module docstring).
+    :func:`cell` is the compiled route used everywhere else; this one builds
+    W_i = VP_i \\ ∪_j (VP_j ∩ H_ij) with shapely and clips it to B_i, and is
+    kept as an independent check of it (``tests/test_partition.py``).
     """
     x = np.asarray(positions, dtype=float)
     r = effective_radii(env, radii)
@@ -363,8 +368,108 @@ def cells(env: Environment, positions, radii) -> list[Cell]:
     ((1,), (0,))
     """
     x = np.asarray(positions, dtype=float)
-    vis = [visibility(env, p) for p in x]
-    return [cell(env, i, x, radii, vis) for i in range(len(x))]
+    r = effective_radii(env, radii)
+    vis = [_visibility_of(env, p, i) for i, p in enumerate(x)]
+    packed = pack(vis, r)
+    # Algorithm 1 runs on each robot with the robots in B_c^i; by Lemma 4 the
+    # cells equal those from every robot known, so one packed pass computes them all
+    r_max = float(r.max())
+    d = np.hypot(x[:, None, 0] - x[None, :, 0], x[:, None, 1] - x[None, :, 1])
+    known = [tuple(int(j) for j in np.flatnonzero(d[i] <= r[i] + r_max) if j != i) for i in range(len(x))]
+    return _cells_from_packed(env, list(range(len(x))), x, r, vis, packed, np.arange(len(x)), known)
+
+
+def _visibility_of(env, p, i):
+    try:
+        return visibility(env, p)
+    except ValueError as exc:
+        raise ValueError(f"robot {i}: {exc}") from None
+
+
+def cell(env: Environment, i: int, positions, radii, visibilities=None) -> Cell:
+    """Robot i's cell, computed as robot i does in Algorithm 1: from the robots in B_c^i only.
+
+    Parameters
+    ----------
+    env : Environment
+    i : int
+    positions : array_like, shape (n, 2)
+    radii : array_like, shape (n,)
+        ``math.inf`` marks an unlimited sensor (replaced by R_∞).
+    visibilities : sequence of Visibility, optional
+        Precomputed visibility polygons of all robots.
+
+    Examples
+    --------
+    >>> env = Environment([(0, 0), (4, 0), (4, 4), (0, 4)])
+    >>> c = cell(env, 1, [(2.0, 2.0), (2.0, 2.0)], [1.0, 0.5])  # Lemma 3: swallowed
+    >>> c.area, c.neighbours
+    (0.0, ())
+    """
+    x = np.asarray(positions, dtype=float)
+    r = effective_radii(env, radii)
+    r_max = float(r.max())
+    d = np.hypot(*(x - x[i]).T)
+    known = [int(j) for j in np.flatnonzero(d <= r[i] + r_max) if j != i]
+    # Algorithm 1, line 1: only the robots in B_c^i are used from here on
+    local = [i, *known]
+    vis_all = visibilities
+    vis = [vis_all[j] if vis_all is not None else _visibility_of(env, x[j], j) for j in local]
+    packed = pack(vis, r[local])
+    ids = np.array(local, np.int64)
+    return _cells_from_packed(env, [0], x[local], r[local], vis, packed, ids, [tuple(known)])[0]
+
+
+def _cells_from_packed(env, robots, x, r, vis, packed, ids, known) -> list[Cell]:
+    """Cells of the packed robots ``robots``; ``ids`` maps packed indices to robot labels."""
+    p = packed
+    ptr, idx = overlap_lists(x, r)
+    seg, lab, org, seg_ptr, arcs, arc_ptr = _kernels.cells_all(
+        np.asarray(robots, np.int64),
+        ptr,
+        idx,
+        p.cx,
+        p.cy,
+        p.cr,
+        p.V,
+        p.L,
+        p.vstart,
+        np.asarray(ids, np.int64),
+        1e-9 * env.diameter,
+        SHARED_BASE,
+    )
+    shared = lab <= SHARED_BASE
+    lab[shared] = SHARED_BASE - ids[SHARED_BASE - lab[shared]]
+    # p_r of each frontier piece: the end of its VP edge nearer to the robot
+    reflex = np.full((len(seg), 2), np.nan)
+    fr = np.flatnonzero(lab == FRONTIER)
+    if len(fr):
+        owner = np.searchsorted(seg_ptr, fr, side="right") - 1
+        rob = np.asarray(robots)[owner]
+        a = p.V[org[fr]]
+        nxt = np.where(org[fr] + 1 == p.vstart[rob + 1], p.vstart[rob], org[fr] + 1)
+        b = p.V[nxt]
+        c = x[rob]
+        nearer_a = np.einsum("ij,ij->i", a - c, a - c) <= np.einsum("ij,ij->i", b - c, b - c)
+        reflex[fr] = np.where(nearer_a[:, None], a, b)
+    out = []
+    for k, i in enumerate(robots):
+        s0, s1 = seg_ptr[k], seg_ptr[k + 1]
+        region = _region_from_pieces(
+            x[i], float(r[i]), seg[s0:s1], lab[s0:s1], arcs[arc_ptr[k] : arc_ptr[k + 1]]
+        )
+        out.append(Cell(int(ids[i]), region, reflex[s0:s1], known[k]))
+    return out
+
+
+def _region_from_pieces(c, r, seg, lab, arcs) -> ArcRegion:
+    """An ArcRegion with its exact area (Green's theorem about the circle's centre)."""
+    P = seg[:, 0] - c
+    Q = seg[:, 1] - c
+    area2 = float(np.sum(P[:, 0] * Q[:, 1] - P[:, 1] * Q[:, 0]))
+    if len(arcs):
+        area2 += r * r * float(np.sum(arcs[:, 1] - arcs[:, 0]))
+    return ArcRegion(np.asarray(c, float).copy(), r, seg, lab, arcs, 0.5 * area2)
 
 
 def neighbour_sets(cell_list) -> list[tuple[int, ...]]:

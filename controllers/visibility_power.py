@@ -31,9 +31,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from controllers.base import LocalView, limit_speed, local_views
-from sim.coverage import Density, Exposed, exposed_boundary
+from sim.coverage import Density, Exposed, exposed_boundary, pack
 from sim.environment import Environment
-from sim.visibility import FRONTIER, ArcRegion, clip_rings_to_disc
+from sim.visibility import FRONTIER
 
 __all__ = [
     "VisibilityPowerController",
@@ -47,20 +47,22 @@ __all__ = [
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
 
 
-def _own_disc(view: LocalView, radius: float) -> ArcRegion:
-    vis = view.visibility
-    return clip_rings_to_disc([vis.vertices], [vis.labels], vis.point, radius)
-
-
 def _exposed(view: LocalView, unlimited: bool = False) -> Exposed:
+    """The exposed pieces of robot i's disc, from its own and its neighbours' visibility."""
     r_i = view.r_inf if unlimited else view.radius
     radii = np.full(len(view.neighbour_radii), view.r_inf) if unlimited else view.neighbour_radii
     d = np.hypot(*(view.neighbour_positions - view.position).T) if len(radii) else np.empty(0)
-    lower, higher = [], []
-    for j, dj, rj, vj in zip(view.neighbour_ids, d, radii, view.neighbour_visibility, strict=True):
-        if dj < r_i + rj:
-            (lower if j < view.index else higher).append((vj, float(rj)))
-    return exposed_boundary(_own_disc(view, r_i), lower, higher, 0.5 * view.r_inf)
+    # robots overlapping B_i, ordered by index so that ties go to the lower one as in H
+    ids = np.asarray(view.neighbour_ids, dtype=np.int64)
+    keep = np.flatnonzero(d < r_i + radii)
+    order = keep[np.argsort(ids[keep], kind="stable")]
+    n_lower = int(np.sum(ids[order] < view.index))
+    vis = [view.neighbour_visibility[k] for k in order[:n_lower]]
+    vis += [view.visibility] + [view.neighbour_visibility[k] for k in order[n_lower:]]
+    rads = np.concatenate([radii[order[:n_lower]], [r_i], radii[order[n_lower:]]])
+    me = n_lower
+    nbs = [k for k in range(len(vis)) if k != me]
+    return exposed_boundary(pack(vis, rads), me, nbs, 0.5 * view.r_inf)
 
 
 def arc_term(ex: Exposed, density: Density | None, area: float) -> np.ndarray:
@@ -83,28 +85,24 @@ def arc_term(ex: Exposed, density: Density | None, area: float) -> np.ndarray:
     return total
 
 
-def _reflex_of(pieces: np.ndarray, view: LocalView) -> np.ndarray:
-    """p_r of each exposed frontier piece: the VP frontier it lies on, nearest end to x_i."""
-    fr = view.visibility.frontiers
-    A = np.array([f.a for f in fr])
-    B = np.array([f.b for f in fr])
-    R = np.array([f.reflex for f in fr])
-    mid = pieces.mean(axis=1)
-    d = B - A
-    L2 = np.einsum("ij,ij->i", d, d)
-    # distance of each midpoint to each frontier segment
-    t = np.clip(((mid[:, None, :] - A[None]) * d[None]).sum(-1) / L2[None], 0.0, 1.0)
-    gap = np.hypot(*(A[None] + t[..., None] * d[None] - mid[:, None, :]).transpose(2, 0, 1))
-    return R[np.argmin(gap, axis=1)]
+def _reflex_of(ex: Exposed, keep: np.ndarray, view: LocalView) -> np.ndarray:
+    """p_r of each exposed frontier piece: the end of its VP frontier nearer to x_i (eq. 16)."""
+    v = view.visibility.vertices
+    k = ex.origin[keep]
+    a, b = v[k], v[(k + 1) % len(v)]
+    x = view.position
+    nearer_a = np.einsum("ij,ij->i", a - x, a - x) <= np.einsum("ij,ij->i", b - x, b - x)
+    return np.where(nearer_a[:, None], a, b)
 
 
 def frontier_term(ex: Exposed, view: LocalView, density: Density | None, area: float) -> np.ndarray:
     """Σ_l −n_o/‖p_r − x_i‖ ∫ φ(p_r + δ n_p) δ dδ over the pieces P_i (eq. 28)."""
-    pieces = ex.segments[ex.labels == FRONTIER]
+    is_frontier = ex.labels == FRONTIER
+    pieces = ex.segments[is_frontier]
     if len(pieces) == 0:
         return np.zeros(2)
     x = view.position
-    pr = _reflex_of(pieces, view)
+    pr = _reflex_of(ex, is_frontier, view)
     d = pieces[:, 1] - pieces[:, 0]
     L = np.hypot(d[:, 0], d[:, 1])
     keep = L > 0
@@ -136,38 +134,6 @@ def local_gradient(view: LocalView, unlimited: bool = False) -> np.ndarray:
     return arc_term(ex, view.density, view.area) + frontier_term(ex, view, view.density, view.area)
 
 
-def _boundary_directions(view: LocalView):
-    """Unit directions (t_out, t_in) of ∂A leaving x_i, if x_i is on ∂A (else None).
-
-    Read from the wall pieces of VP_i through x_i: A lies counter-clockwise
-    from t_out to t_in.
-    """
-    vis = view.visibility
-    v = vis.vertices
-    w = np.roll(v, -1, axis=0)
-    x = view.position
-    d = w - v
-    L2 = np.einsum("ij,ij->i", d, d)
-    t = np.clip(np.einsum("ij,ij->i", x - v, d) / L2, 0.0, 1.0)
-    gap = np.hypot(*(v + t[:, None] * d - x).T)
-    # 1e-12 of the sensing scale: the tolerance the sweep itself uses for "on ∂A"
-    on = np.flatnonzero((gap <= 1e-12 * view.r_inf) & (vis.labels >= 0))
-    if len(on) == 0:
-        return None
-    t_out = t_in = None
-    for k in on:
-        dk = d[k] / math.sqrt(L2[k])
-        if 0.0 < t[k] < 1.0:
-            return dk, -dk
-        if t[k] == 0.0:
-            t_out = dk
-        else:
-            t_in = -dk
-    if t_out is None or t_in is None:
-        return None
-    return t_out, t_in
-
-
 def project_at_boundary(view: LocalView, u: np.ndarray) -> np.ndarray:
     """Eqs. (30-31): on ∂A, a direction pointing out of A is projected onto ∂A.
 
@@ -187,7 +153,7 @@ def project_at_boundary(view: LocalView, u: np.ndarray) -> np.ndarray:
     >>> project_at_boundary(view, np.array([1.0, 1.0])).tolist()
     [1.0, 1.0]
     """
-    dirs = _boundary_directions(view)
+    dirs = view.visibility.boundary
     if dirs is None or not np.any(u):
         return u
     t_out, t_in = dirs

@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
+from sim import _kernels
 from sim.environment import Environment
 from sim.visibility import ArcRegion, Visibility, visibility, visibility_disc
 
@@ -206,184 +207,6 @@ def _polygon_integral(density: Density, env: Environment) -> float:
 # ---------------------------------------------------------------------------
 
 
-@numba.njit(cache=True)
-def _in_polygon(qx, qy, V, start, stop):
-    inside = False
-    j = stop - 1
-    for k in range(start, stop):
-        ay = V[j, 1]
-        by = V[k, 1]
-        if (ay > qy) != (by > qy):
-            xs = V[j, 0] + (qy - ay) * (V[k, 0] - V[j, 0]) / (by - ay)
-            if xs > qx:
-                inside = not inside
-        j = k
-    return inside
-
-
-@numba.njit(cache=True)
-def _covered(qx, qy, cx, cy, cr, V, vstart, limit):
-    """Whether q lies in C_j for some j < limit (open disc, polygon by even-odd)."""
-    for j in range(limit):
-        dx = qx - cx[j]
-        dy = qy - cy[j]
-        if dx * dx + dy * dy < cr[j] * cr[j]:
-            if _in_polygon(qx, qy, V, vstart[j], vstart[j + 1]):
-                return True
-    return False
-
-
-@numba.njit(cache=True)
-def _segment_breaks(P0, P1, Q0, Q1, cx, cy, cr, V, vstart, nj, out):
-    """Parameters t ∈ (0, 1) where segment P→Q crosses a circle j or an edge of VP_j."""
-    n = 0
-    dx = Q0 - P0
-    dy = Q1 - P1
-    a = dx * dx + dy * dy
-    for j in range(nj):
-        if math.isfinite(cr[j]):
-            fx = P0 - cx[j]
-            fy = P1 - cy[j]
-            b = fx * dx + fy * dy
-            c = fx * fx + fy * fy - cr[j] * cr[j]
-            disc = b * b - a * c
-            if disc > 0.0:
-                sq = math.sqrt(disc)
-                for t in ((-b - sq) / a, (-b + sq) / a):
-                    if 0.0 < t < 1.0:
-                        out[n] = t
-                        n += 1
-        s0 = vstart[j]
-        s1 = vstart[j + 1]
-        k0 = s1 - 1
-        for k in range(s0, s1):
-            ex = V[k, 0] - V[k0, 0]
-            ey = V[k, 1] - V[k0, 1]
-            den = dx * ey - dy * ex
-            if den != 0.0:
-                wx = V[k0, 0] - P0
-                wy = V[k0, 1] - P1
-                t = (wx * ey - wy * ex) / den
-                u = (wx * dy - wy * dx) / den
-                # Generous in u: an extra breakpoint only splits a piece, a missed one merges two.
-                if 0.0 < t < 1.0 and -1e-9 <= u <= 1.0 + 1e-9:
-                    out[n] = t
-                    n += 1
-            k0 = k
-    return n
-
-
-@numba.njit(cache=True)
-def _arc_breaks(ox, oy, r, t0, t1, cx, cy, cr, V, vstart, nj, out):
-    """Angles in (t0, t1) where the arc of circle (o, r) crosses a circle j or an edge of VP_j."""
-    n = 0
-    for j in range(nj):
-        if math.isfinite(cr[j]):
-            dx = cx[j] - ox
-            dy = cy[j] - oy
-            d = math.hypot(dx, dy)
-            if d > 0.0:
-                cosa = (r * r + d * d - cr[j] * cr[j]) / (2.0 * r * d)
-                if -1.0 < cosa < 1.0:
-                    phi = math.atan2(dy, dx)
-                    al = math.acos(cosa)
-                    for th in (phi - al, phi + al):
-                        for w in (-2.0, 0.0, 2.0):
-                            tt = th + w * math.pi
-                            if t0 < tt < t1:
-                                out[n] = tt
-                                n += 1
-        s0 = vstart[j]
-        s1 = vstart[j + 1]
-        k0 = s1 - 1
-        for k in range(s0, s1):
-            px = V[k0, 0] - ox
-            py = V[k0, 1] - oy
-            ex = V[k, 0] - V[k0, 0]
-            ey = V[k, 1] - V[k0, 1]
-            a = ex * ex + ey * ey
-            b = px * ex + py * ey
-            c = px * px + py * py - r * r
-            disc = b * b - a * c
-            if disc > 0.0:
-                sq = math.sqrt(disc)
-                for u in ((-b - sq) / a, (-b + sq) / a):
-                    if -1e-9 <= u <= 1.0 + 1e-9:
-                        th = math.atan2(py + u * ey, px + u * ex)
-                        for w in (-2.0, 0.0, 2.0):
-                            tt = th + w * math.pi
-                            if t0 < tt < t1:
-                                out[n] = tt
-                                n += 1
-            k0 = k
-    return n
-
-
-@numba.njit(cache=True)
-def _exposed_kernel(seg, arcs, ox, oy, r, cx, cy, cr, V, vstart, n_lower, eps):
-    """Exposed sub-pieces of one disc's boundary.
-
-    ``cx, cy, cr, V, vstart`` describe the other discs C_j (centres, radii and
-    VP vertex runs); the first ``n_lower`` of them have a lower robot index.
-    Returns (segment piece index, t0, t1) rows and (θ0, θ1) rows.
-    """
-    nj = cx.shape[0]
-    buf = np.empty(2 * nj + 2 * V.shape[0] + 4)
-    seg_out = np.empty((0, 3))
-    rows = []
-    for s in range(seg.shape[0]):
-        P0 = seg[s, 0, 0]
-        P1 = seg[s, 0, 1]
-        Q0 = seg[s, 1, 0]
-        Q1 = seg[s, 1, 1]
-        L = math.hypot(Q0 - P0, Q1 - P1)
-        if L == 0.0:
-            continue
-        nlx = -(Q1 - P1) / L * eps
-        nly = (Q0 - P0) / L * eps
-        n = _segment_breaks(P0, P1, Q0, Q1, cx, cy, cr, V, vstart, nj, buf)
-        ts = np.sort(buf[:n])
-        prev = 0.0
-        for q in range(n + 1):
-            nx_ = ts[q] if q < n else 1.0
-            if nx_ > prev:
-                tm = 0.5 * (prev + nx_)
-                mx = P0 + tm * (Q0 - P0)
-                my = P1 + tm * (Q1 - P1)
-                if not _covered(mx - nlx, my - nly, cx, cy, cr, V, vstart, nj):
-                    if not _covered(mx + nlx, my + nly, cx, cy, cr, V, vstart, n_lower):
-                        rows.append((float(s), prev, nx_))
-            prev = nx_
-    if len(rows) > 0:
-        seg_out = np.empty((len(rows), 3))
-        for q in range(len(rows)):
-            seg_out[q, 0] = rows[q][0]
-            seg_out[q, 1] = rows[q][1]
-            seg_out[q, 2] = rows[q][2]
-    arc_rows = []
-    for s in range(arcs.shape[0]):
-        t0 = arcs[s, 0]
-        t1 = arcs[s, 1]
-        n = _arc_breaks(ox, oy, r, t0, t1, cx, cy, cr, V, vstart, nj, buf)
-        ts = np.sort(buf[:n])
-        prev = t0
-        for q in range(n + 1):
-            nx_ = ts[q] if q < n else t1
-            if nx_ > prev:
-                tm = 0.5 * (prev + nx_)
-                ux = math.cos(tm)
-                uy = math.sin(tm)
-                if not _covered(ox + (r + eps) * ux, oy + (r + eps) * uy, cx, cy, cr, V, vstart, nj):
-                    if not _covered(ox + (r - eps) * ux, oy + (r - eps) * uy, cx, cy, cr, V, vstart, n_lower):
-                        arc_rows.append((prev, nx_))
-            prev = nx_
-    arc_out = np.empty((len(arc_rows), 2))
-    for q in range(len(arc_rows)):
-        arc_out[q, 0] = arc_rows[q][0]
-        arc_out[q, 1] = arc_rows[q][1]
-    return seg_out, arc_out
-
-
 @dataclass(frozen=True, eq=False)
 class Exposed:
     """The pieces of ∂C_i on the boundary of the covered union (each kept by one robot).
@@ -403,32 +226,50 @@ class Exposed:
     segments: np.ndarray
     labels: np.ndarray
     arcs: np.ndarray
+    origin: np.ndarray = None  # per segment, the VP_i edge (by its first vertex) it lies on
 
 
-def _pack_discs(discs_vis):
-    """Centres, radii and concatenated VP vertex runs for the kernel."""
-    cx = np.array([v.point[0] for v, _ in discs_vis], float)
-    cy = np.array([v.point[1] for v, _ in discs_vis], float)
-    cr = np.array([r for _, r in discs_vis], float)
-    if discs_vis:
-        V = np.ascontiguousarray(np.concatenate([v.vertices for v, _ in discs_vis]))
-        vstart = np.concatenate([[0], np.cumsum([len(v.vertices) for v, _ in discs_vis])]).astype(np.int64)
+@dataclass(frozen=True, eq=False)
+class Packed:
+    """Visibility polygons, centres and radii of several robots in the flat form of ``sim._kernels``."""
+
+    cx: np.ndarray
+    cy: np.ndarray
+    cr: np.ndarray
+    V: np.ndarray
+    L: np.ndarray
+    vstart: np.ndarray
+
+
+def pack(visibilities, radii) -> Packed:
+    """Pack visibility polygons and radii (already effective: no inf) for the kernels."""
+    vis = list(visibilities)
+    cx = np.array([v.point[0] for v in vis], float)
+    cy = np.array([v.point[1] for v in vis], float)
+    cr = np.asarray(radii, float).reshape(-1)
+    sizes = [len(v.vertices) for v in vis]
+    vstart = np.zeros(len(vis) + 1, np.int64)
+    vstart[1:] = np.cumsum(sizes)
+    if vis:
+        V = np.ascontiguousarray(np.concatenate([v.vertices for v in vis]), float)
+        L = np.ascontiguousarray(np.concatenate([v.labels for v in vis]), np.int64)
     else:
-        V = np.empty((0, 2))
-        vstart = np.zeros(1, np.int64)
-    return cx, cy, cr, V, vstart
+        V, L = np.empty((0, 2)), np.empty(0, np.int64)
+    return Packed(cx, cy, cr, V, L, vstart)
 
 
-def exposed_boundary(disc: ArcRegion, lower, higher, scale: float = 1.0) -> Exposed:
-    """The pieces of ∂``disc`` that no other visibility disc covers.
+def exposed_boundary(packed: Packed, i: int, neighbours, scale: float = 1.0) -> Exposed:
+    """The pieces of ∂C_i that no other visibility disc covers.
 
     Parameters
     ----------
-    disc : ArcRegion
-        C_i, from :func:`sim.visibility.visibility_disc`.
-    lower, higher : sequence of (Visibility, radius)
-        The other robots whose discs may overlap C_i, with lower and with higher
-        index than i (the lower ones win ties on shared boundary pieces).
+    packed : Packed
+        The robots' visibility polygons and radii (see :func:`pack`).
+    i : int
+        The robot, an index into ``packed``.
+    neighbours : array_like of int
+        Indices (into ``packed``) of the robots whose discs may overlap C_i.
+        Lower indices win ties on shared boundary pieces.
     scale : float
         A length of the order of A's diameter; the side tests step 1e-9·scale
         off each piece to decide which side is covered.
@@ -436,36 +277,15 @@ def exposed_boundary(disc: ArcRegion, lower, higher, scale: float = 1.0) -> Expo
     Examples
     --------
     >>> env = Environment([(0, 0), (4, 0), (4, 4), (0, 4)])
-    >>> a = visibility(env, (1.5, 2.0)); b = visibility(env, (2.5, 2.0))
-    >>> ex = exposed_boundary(visibility_disc(env, a.point, 1.0, a), [], [(b, 1.0)])
-    >>> ex.arcs.round(12).tolist()  # the arc of circle a outside circle b, split at ±π
+    >>> packed = pack([visibility(env, (1.5, 2.0)), visibility(env, (2.5, 2.0))], [1.0, 1.0])
+    >>> ex = exposed_boundary(packed, 0, [1])
+    >>> ex.arcs.round(12).tolist()  # the arc of circle 0 outside circle 1, split at ±π
     [[-3.14159265359, -1.047197551197], [1.047197551197, 3.14159265359]]
     """
-    others = list(lower) + list(higher)
-    cx, cy, cr, V, vstart = _pack_discs(others)
-    r = disc.radius
-    seg_rows, arcs = _exposed_kernel(
-        np.ascontiguousarray(disc.segments, dtype=float).reshape(-1, 2, 2),
-        np.ascontiguousarray(disc.arcs, dtype=float).reshape(-1, 2),
-        float(disc.center[0]),
-        float(disc.center[1]),
-        float(r) if math.isfinite(r) else 0.0,
-        cx,
-        cy,
-        cr,
-        V,
-        vstart,
-        len(lower),
-        1e-9 * scale,
-    )
-    idx = seg_rows[:, 0].astype(np.int64)
-    P = disc.segments[idx, 0]
-    D = disc.segments[idx, 1] - P
-    t0 = seg_rows[:, 1:2]
-    t1 = seg_rows[:, 2:3]
-    start = np.where(t0 == 0.0, P, P + t0 * D)
-    end = np.where(t1 == 1.0, disc.segments[idx, 1], P + t1 * D)
-    return Exposed(disc.center, r, np.stack([start, end], axis=1), disc.labels[idx], arcs)
+    nbs = np.asarray(neighbours, dtype=np.int64).reshape(-1)
+    p = packed
+    seg, lab, org, arcs = _kernels.exposed_one(i, nbs, p.cx, p.cy, p.cr, p.V, p.L, p.vstart, 1e-9 * scale)
+    return Exposed(np.array([p.cx[i], p.cy[i]]), float(p.cr[i]), seg, lab, arcs, org - p.vstart[i])
 
 
 def _overlapping(positions, radii, i) -> np.ndarray:
@@ -509,19 +329,29 @@ def _vis(env, p, i) -> Visibility:
         raise ValueError(f"robot {i}: {exc}") from None
 
 
-def exposed_all(env: Environment, positions, radii, visibilities=None) -> list[Exposed]:
-    """The exposed boundary pieces of every robot's visibility disc."""
+def overlap_lists(positions, radii):
+    """CSR neighbour lists: j is listed for i when ‖x_i − x_j‖ < r_i + r_j (j ≠ i)."""
+    x = np.asarray(positions, float)
+    d = np.hypot(x[:, None, 0] - x[None, :, 0], x[:, None, 1] - x[None, :, 1])
+    mask = d < radii[:, None] + radii[None, :]
+    np.fill_diagonal(mask, False)
+    ptr = np.zeros(len(x) + 1, np.int64)
+    ptr[1:] = np.cumsum(mask.sum(1))
+    return ptr, np.nonzero(mask)[1].astype(np.int64)
+
+
+def _prepare(env, positions, radii, visibilities=None):
     x, r = _check(env, positions, radii)
     r = effective_radii(env, r)
     vis = visibilities or [_vis(env, p, i) for i, p in enumerate(x)]
-    discs = [visibility_disc(env, p, ri, v) for p, ri, v in zip(x, r, vis, strict=True)]
-    out = []
-    for i in range(len(x)):
-        nb = _overlapping(x, r, i)
-        lower = [(vis[j], r[j]) for j in nb if j < i]
-        higher = [(vis[j], r[j]) for j in nb if j > i]
-        out.append(exposed_boundary(discs[i], lower, higher, env.diameter))
-    return out
+    return x, r, vis, pack(vis, r)
+
+
+def exposed_all(env: Environment, positions, radii, visibilities=None) -> list[Exposed]:
+    """The exposed boundary pieces of every robot's visibility disc."""
+    x, r, _vis_list, packed = _prepare(env, positions, radii, visibilities)
+    ptr, idx = overlap_lists(x, r)
+    return [exposed_boundary(packed, i, idx[ptr[i] : ptr[i + 1]], env.diameter) for i in range(len(x))]
 
 
 def _green_uniform(ex: Exposed, o) -> float:
@@ -561,10 +391,14 @@ def coverage(env: Environment, positions, radii, density: Density | None = None)
     >>> abs(h * 16 - (2 * math.pi - lens)) < 1e-12
     True
     """
-    exposed = exposed_all(env, positions, radii)
     o = env.outer.mean(axis=0)
     if density is None:
-        return sum(_green_uniform(ex, o) for ex in exposed) / env.area
+        x, r, _vis_list, p = _prepare(env, positions, radii)
+        ptr, idx = overlap_lists(x, r)
+        eps = 1e-9 * env.diameter
+        area = _kernels.uniform_union_area(ptr, idx, p.cx, p.cy, p.cr, p.V, p.L, p.vstart, eps, o[0], o[1])
+        return area / env.area
+    exposed = exposed_all(env, positions, radii)
     total = 0.0
     for ex in exposed:
         total += _segments_integral(density, ex.segments[:, 0], ex.segments[:, 1])

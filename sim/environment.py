@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -179,27 +180,27 @@ class Environment:
 
     # -- derived geometry ---------------------------------------------------
 
-    @property
+    @cached_property
     def rings(self) -> tuple[np.ndarray, ...]:
         """The outer ring followed by the holes, each oriented with A on the left."""
         return (self.outer, *self.holes)
 
-    @property
+    @cached_property
     def area(self) -> float:
         """|A|, exact for the polygon (shoelace formula)."""
         return _signed_area(self.outer) + sum(_signed_area(h) for h in self.holes)
 
-    @property
+    @cached_property
     def edges(self) -> np.ndarray:
         """All boundary edges as an (m, 2, 2) array ``[[ax, ay], [bx, by]]``, A on the left."""
         return np.concatenate([np.stack([r, np.roll(r, -1, axis=0)], axis=1) for r in self.rings])
 
-    @property
+    @cached_property
     def vertices(self) -> np.ndarray:
         """All boundary vertices, ring after ring, as an (m, 2) array."""
         return np.concatenate(self.rings)
 
-    @property
+    @cached_property
     def reflex_vertices(self) -> np.ndarray:
         """Vertices with interior angle greater than 180° (the boundary turns right)."""
         out = []
@@ -210,14 +211,14 @@ class Environment:
             out.append(r[turn < 0])
         return np.concatenate(out) if out else np.empty((0, 2))
 
-    @property
+    @cached_property
     def diameter(self) -> float:
         """Diameter of A (and of its convex hull): the largest vertex-to-vertex distance."""
         v = self.outer
         d = v[:, None, :] - v[None, :, :]
         return float(np.sqrt((d**2).sum(-1)).max())
 
-    @property
+    @cached_property
     def bounds(self) -> tuple[float, float, float, float]:
         """``(xmin, ymin, xmax, ymax)``."""
         return tuple(float(b) for b in self.polygon.bounds)

@@ -85,9 +85,12 @@ def _point_on_edge_along(ax, ay, bx, by, ux, uy):
 def _sweep(px, py, V, nxt, prv, tol):
     """Angular sweep about (px, py).
 
-    Returns ``(points, labels)``: VP's vertices in counter-clockwise order and,
-    for each, the label of the boundary piece that starts there: the index of
-    the edge (named by its first vertex) for a wall, or ``FRONTIER`` (-1).
+    Returns ``(points, labels, first_v, last_v)``: VP's vertices in
+    counter-clockwise order and, for each, the label of the boundary piece that
+    starts there: the index of the edge (named by its first vertex) for a wall,
+    or ``FRONTIER`` (-1).  For a point on ∂A, ``first_v`` and ``last_v`` are the
+    vertices along the two walls leaving it (A lies counter-clockwise from the
+    first to the last); both are -1 for an interior point.
     """
     m = V.shape[0]
     X = np.empty(m)
@@ -196,7 +199,7 @@ def _sweep(px, py, V, nxt, prv, tol):
     gang[n_groups] = gang[0] + TWO_PI
     n_sectors = n_groups - 1 if wedge else n_groups
     if n_sectors <= 0:
-        return np.empty((0, 2)), np.empty(0, dtype=np.int64)
+        return np.empty((0, 2)), np.empty(0, dtype=np.int64), first_v, last_v
 
     # -- the nearest edge in each open sector (incremental active set) -------------------
     active = np.empty(m, dtype=np.int64)
@@ -247,7 +250,7 @@ def _sweep(px, py, V, nxt, prv, tol):
                 best_t = t
                 best = e
         if best < 0:
-            return np.empty((0, 2)), np.empty(0, dtype=np.int64)
+            return np.empty((0, 2)), np.empty(0, dtype=np.int64), first_v, last_v
         sec_edge[g] = best
 
     # -- assemble the boundary: sector pieces joined by radial pieces ----------------------
@@ -370,7 +373,7 @@ def _sweep(px, py, V, nxt, prv, tol):
             out[s - first, 0] = PX[s] + px
             out[s - first, 1] = PY[s] + py
         lab_out[s - first] = LB[s]
-    return out, lab_out
+    return out, lab_out, first_v, last_v
 
 
 @numba.njit(cache=True)
@@ -414,8 +417,9 @@ def _arrays(env: Environment) -> _Arrays:
             prv.append(base + (idx - 1) % k)
             base += k
         scale = float(np.abs(vertices).max()) + env.diameter
-        # 1e-12 relative: far below any meaningful geometry, far above the ~1e-16 rounding of inputs.
-        arrays = _Arrays(vertices, np.concatenate(nxt), np.concatenate(prv), 1e-12 * scale)
+        # 1e-14 relative: a few ulps above the rounding of inputs such as edge midpoints, and
+        # small enough that the jump of VP at a reflex vertex is not blurred by more than that.
+        arrays = _Arrays(vertices, np.concatenate(nxt), np.concatenate(prv), 1e-14 * scale)
         _ARRAYS[env] = arrays
     return arrays
 
@@ -455,11 +459,16 @@ class Visibility:
         ``labels[s]`` describes the piece from ``vertices[s]`` to ``vertices[s+1]``:
         the index of the edge of ∂A it lies on (an index into ``env.edges``), or
         ``FRONTIER``.
+    boundary : tuple of two (2,) arrays, or None
+        For a point on ∂A, the unit directions ``(t_out, t_in)`` of the two
+        walls leaving it, with A counter-clockwise from ``t_out`` to ``t_in``
+        (opposite directions on an edge); ``None`` for an interior point.
     """
 
     point: np.ndarray
     vertices: np.ndarray
     labels: np.ndarray
+    boundary: tuple | None = None
 
     @cached_property
     def polygon(self) -> shapely.Polygon:
@@ -515,10 +524,16 @@ def visibility(env: Environment, point) -> Visibility:
     """
     arrays = _arrays(env)
     x, y = _as_query(env, point, arrays)
-    pts, labels = _sweep(x, y, arrays.vertices, arrays.nxt, arrays.prv, arrays.tol)
+    pts, labels, first_v, last_v = _sweep(x, y, arrays.vertices, arrays.nxt, arrays.prv, arrays.tol)
     if len(pts) < 3:
         raise ValueError(f"visibility of point ({x!r}, {y!r}) is degenerate in {env.name!r}")
-    return Visibility(np.array([x, y]), pts, labels)
+    p = np.array([x, y])
+    boundary = None
+    if first_v >= 0:
+        t_out = arrays.vertices[first_v] - p
+        t_in = arrays.vertices[last_v] - p
+        boundary = (t_out / math.hypot(*t_out), t_in / math.hypot(*t_in))
+    return Visibility(p, pts, labels, boundary)
 
 
 def _as_query(env: Environment, point, arrays: _Arrays) -> tuple[float, float]:
@@ -747,10 +762,11 @@ def clip_rings_to_disc(rings, ring_labels, center, radius) -> ArcRegion:
             hi = np.ones(len(P))
         else:
             lo, hi = _segment_disc_params(P, Q, r)
-        has = lo < hi
+        D = Q - P
+        # a vertex on the circle touched from outside leaves a round-off piece: not a crossing
+        has = (hi - lo) * np.hypot(D[:, 0], D[:, 1]) > (1e-12 * r if math.isfinite(r) else -1.0)
         if not has.any():
             continue
-        D = Q - P
         start = np.where((lo == 0.0)[:, None], P, P + lo[:, None] * D)
         end = np.where((hi == 1.0)[:, None], Q, P + hi[:, None] * D)
         prev_has = np.roll(has, 1)
@@ -820,8 +836,18 @@ def _pair_arcs(exits, entries):
 
 
 def _circle_point_inside(rings, c, r) -> bool:
-    """Even-odd test of the point c + (r, 0) against the rings."""
-    x, y = c[0] + r, c[1]
+    """Even-odd test of a point of the circle against the rings.
+
+    The point is taken in the middle of the widest angular gap between the
+    rings' vertices, so that it is not a vertex the circle merely touches.
+    """
+    if not len(rings):
+        return False
+    ang = np.sort(np.concatenate([np.arctan2(g[:, 1] - c[1], g[:, 0] - c[0]) for g in rings]))
+    gaps = np.diff(np.concatenate([ang, [ang[0] + TWO_PI]]))
+    k = int(np.argmax(gaps))
+    th = ang[k] + 0.5 * gaps[k]
+    x, y = c[0] + r * math.cos(th), c[1] + r * math.sin(th)
     inside = False
     for ring in rings:
         P = np.asarray(ring, dtype=float)
@@ -859,4 +885,19 @@ def visibility_disc(env: Environment, point, radius, vis: Visibility | None = No
         raise ValueError(f"sensing radius must be positive, got {radius!r}")
     if vis is None:
         vis = visibility(env, point)
-    return clip_rings_to_disc([vis.vertices], [vis.labels], vis.point, r)
+    return star_disc(vis, r)
+
+
+def star_disc(vis: Visibility, radius: float) -> ArcRegion:
+    """VP ∩ B(x, r) for the visibility polygon of x, using that VP is star-shaped about x."""
+    from sim import _kernels
+
+    seg, lab, _org, arcs = _kernels.clip_ring_disc(
+        vis.vertices, vis.labels, 0, len(vis.vertices), float(vis.point[0]), float(vis.point[1]), radius
+    )
+    P = seg[:, 0] - vis.point
+    Q = seg[:, 1] - vis.point
+    area2 = float(np.sum(P[:, 0] * Q[:, 1] - P[:, 1] * Q[:, 0]))
+    if len(arcs):
+        area2 += radius * radius * float(np.sum(arcs[:, 1] - arcs[:, 0]))
+    return ArcRegion(vis.point.copy(), radius, seg, lab, arcs, 0.5 * area2)
