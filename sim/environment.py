@@ -32,6 +32,13 @@ class InvalidEnvironment(ValueError):
 
 def _clean_ring(coords, where: str) -> np.ndarray:
     """Return ``coords`` as a float (k, 2) array without closing or repeated vertices."""
+    if not isinstance(coords, (list, tuple, np.ndarray)):
+        raise InvalidEnvironment(f"{where}: expected a list of [x, y] pairs, got {type(coords).__name__}")
+    for k, v in enumerate(coords):
+        if not isinstance(v, (list, tuple, np.ndarray)) or any(
+            isinstance(c, (str, bool, bytes)) or c is None for c in v
+        ):
+            raise InvalidEnvironment(f"{where}: vertex {k} coordinates are not numbers: {v!r}")
     try:
         ring = np.asarray(coords, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -171,6 +178,8 @@ class Environment:
                 if hp.intersects(Polygon(holes[g])):
                     raise InvalidEnvironment(f"{where}: hole {h} touches or overlaps hole {g}")
         polygon = Polygon(outer, holes)
+        if not math.isfinite(polygon.area):
+            raise InvalidEnvironment(f"{where}: coordinates too large, the area overflows")
         for arr in [outer, *holes]:
             arr.setflags(write=False)
         object.__setattr__(self, "outer", outer)
@@ -193,12 +202,12 @@ class Environment:
     @cached_property
     def edges(self) -> np.ndarray:
         """All boundary edges as an (m, 2, 2) array ``[[ax, ay], [bx, by]]``, A on the left."""
-        return np.concatenate([np.stack([r, np.roll(r, -1, axis=0)], axis=1) for r in self.rings])
+        return _frozen(np.concatenate([np.stack([r, np.roll(r, -1, axis=0)], axis=1) for r in self.rings]))
 
     @cached_property
     def vertices(self) -> np.ndarray:
         """All boundary vertices, ring after ring, as an (m, 2) array."""
-        return np.concatenate(self.rings)
+        return _frozen(np.concatenate(self.rings))
 
     @cached_property
     def reflex_vertices(self) -> np.ndarray:
@@ -209,7 +218,7 @@ class Environment:
             e_out = np.roll(r, -1, axis=0) - r
             turn = e_in[:, 0] * e_out[:, 1] - e_in[:, 1] * e_out[:, 0]
             out.append(r[turn < 0])
-        return np.concatenate(out) if out else np.empty((0, 2))
+        return _frozen(np.concatenate(out) if out else np.empty((0, 2)))
 
     @cached_property
     def diameter(self) -> float:
@@ -276,6 +285,9 @@ class Environment:
         except (OSError, UnicodeDecodeError) as exc:
             raise InvalidEnvironment(f"{path}: cannot read environment file ({exc})") from None
         stripped = text.lstrip()
+        head = stripped.split("(", 1)[0].strip().upper()
+        if head in {"MULTIPOLYGON", "POINT", "LINESTRING", "GEOMETRYCOLLECTION", "MULTILINESTRING"}:
+            raise InvalidEnvironment(f"{path}: WKT type {head} is not a POLYGON")
         if stripped[:7].upper() == "POLYGON":
             try:
                 geom = shapely.from_wkt(text)
@@ -291,7 +303,9 @@ class Environment:
         if not isinstance(data, dict):
             raise InvalidEnvironment(f"{path}: expected a JSON object")
         if data.get("type") == "Feature":
-            data = data.get("geometry") or {}
+            data = data.get("geometry")
+            if not isinstance(data, dict) or data.get("type") != "Polygon":
+                raise InvalidEnvironment(f"{path}: GeoJSON Feature has no Polygon geometry")
         if data.get("type") == "Polygon":
             rings = data.get("coordinates")
             if not isinstance(rings, list) or not rings:
@@ -304,7 +318,11 @@ class Environment:
             raise InvalidEnvironment(f"{path}: unknown key(s) {sorted(unknown)}")
         if "outer" not in data:
             raise InvalidEnvironment(f"{path}: missing key 'outer'")
-        return cls._checked(data["outer"], data.get("holes", []), str(data.get("name", path.stem)), path)
+        holes = data["holes"] if "holes" in data else []
+        if not isinstance(holes, list):
+            raise InvalidEnvironment(f"{path}: 'holes' must be a list of rings, got {type(holes).__name__}")
+        name = data["name"] if "name" in data else path.stem
+        return cls._checked(data["outer"], holes, str(name), path)
 
     @classmethod
     def _checked(cls, outer, holes, name, path) -> Environment:
@@ -316,6 +334,11 @@ class Environment:
     def to_json(self) -> dict:
         """The JSON form read by :meth:`from_file`."""
         return {"name": self.name, "outer": self.outer.tolist(), "holes": [h.tolist() for h in self.holes]}
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
 
 
 def _as_point(point, what: str = "point") -> tuple[float, float]:

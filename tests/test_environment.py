@@ -308,11 +308,7 @@ def test_directory_is_unreadable(tmp_path):
         Environment.from_file(d)
 
 
-# Faults that sim/environment.py does not yet catch or reports unclearly (reported to the lead).
-# strict=True: once fixed these XPASS and fail, so the marker must then be removed.
-@pytest.mark.xfail(
-    strict=True, raises=(TypeError, AssertionError), reason="'holes' not a list -> raw TypeError"
-)
+# Faults that an earlier environment.py missed or reported unclearly.
 @pytest.mark.parametrize("holes", ["5", "null"])
 def test_json_holes_not_a_list(tmp_path, holes):
     path = tmp_path / "h.json"
@@ -321,9 +317,6 @@ def test_json_holes_not_a_list(tmp_path, holes):
         Environment.from_file(path)
 
 
-@pytest.mark.xfail(
-    strict=True, raises=AssertionError, reason="null geometry reported as \"missing key 'outer'\""
-)
 def test_geojson_feature_without_geometry(tmp_path):
     path = tmp_path / "f.geojson"
     path.write_text('{"type": "Feature", "properties": {}, "geometry": null}')
@@ -332,7 +325,6 @@ def test_geojson_feature_without_geometry(tmp_path):
     assert "geometry" in str(info.value)
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason="MULTIPOLYGON reported as 'not valid JSON'")
 def test_wkt_multipolygon_is_named(tmp_path):
     path = tmp_path / "m.wkt"
     path.write_text("MULTIPOLYGON (((0 0, 1 0, 1 1, 0 0)))")
@@ -341,7 +333,6 @@ def test_wkt_multipolygon_is_named(tmp_path):
     assert "MULTIPOLYGON" in str(info.value).upper().replace(str(path).upper(), "")
 
 
-@pytest.mark.xfail(strict=True, reason="coordinates near the float limit give an infinite area, accepted")
 def test_overflowing_area_is_rejected():
     with pytest.raises(InvalidEnvironment):
         Environment([(0, 0), (1e308, 0), (0, 1e308)])
