@@ -79,10 +79,16 @@ def rollout(
     controller,
     *,
     steps: int,
-    dt: float = 0.05,
+    dt: float = 0.025,
     density: Density | None = None,
+    feature_fraction: float | None = None,
 ) -> Rollout:
     """Integrate eq. (1), x_i ← x_i + dt·u_i, each u_i from robot i's local view.
+
+    A step is stopped where it would cross ∂A, and shortened to at most
+    ``feature_fraction`` times the robot's distance to the nearest reflex
+    vertex (``None`` turns this off): the frontier term of eq. (28) grows like
+    1/‖p_r − x_i‖, so a fixed step overshoots around corners.
 
     Examples
     --------
@@ -97,10 +103,21 @@ def rollout(
     x, r = validate_robots(env, positions, radii)
     xs = [x.copy()]
     hs = [coverage(env, x, r, density)]
+    reflex = env.reflex_vertices
     for _ in range(steps):
         views = local_views(env, x, r, density)
         u = np.array([controller(v) for v in views]).reshape(-1, 2)
-        x = np.array([clip_step(env, xi, dt * ui) for xi, ui in zip(x, u, strict=True)])
+        step = dt * u
+        if feature_fraction is not None and len(reflex):
+            # Near a reflex vertex at distance d the frontiers turn by ~|Δx|/d per step, so the
+            # step must shrink with d for x ← x + dt·u to follow the flow of Theorem 1.
+            d = np.min(
+                np.hypot(x[:, None, 0] - reflex[None, :, 0], x[:, None, 1] - reflex[None, :, 1]), axis=1
+            )
+            limit = feature_fraction * d
+            norm = np.hypot(step[:, 0], step[:, 1])
+            step *= np.minimum(1.0, limit / np.maximum(norm, 1e-300))[:, None]
+        x = np.array([clip_step(env, xi, si) for xi, si in zip(x, step, strict=True)])
         xs.append(x.copy())
         hs.append(coverage(env, x, r, density))
     return Rollout(np.array(xs), np.array(hs), dt)

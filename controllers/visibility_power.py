@@ -124,6 +124,22 @@ def frontier_term(ex: Exposed, view: LocalView, density: Density | None, area: f
     return -(n_o * (integral / dist)[:, None]).sum(axis=0)
 
 
+def _reflex_distance(view: LocalView) -> float:
+    """Distance from x_i to the nearest reflex vertex of its own VP (inf if none).
+
+    VP's reflex vertices are the reflex vertices of ∂A the robot sees: the
+    starts p_r of its frontiers, and corners seen from the front, which become
+    a p_r as soon as the robot crosses the extension of one of their edges.
+    """
+    v = view.visibility.vertices
+    e_in = v - np.roll(v, 1, axis=0)
+    e_out = np.roll(v, -1, axis=0) - v
+    turn = e_in[:, 0] * e_out[:, 1] - e_in[:, 1] * e_out[:, 0]
+    d = np.hypot(*(v - view.position).T)
+    mask = (turn < 0) & (d > 0)
+    return float(d[mask].min()) if mask.any() else math.inf
+
+
 def local_gradient(view: LocalView, unlimited: bool = False) -> np.ndarray:
     """∂H/∂x_i (eq. 29) from robot i's local view alone.
 
@@ -178,6 +194,14 @@ class VisibilityPowerController:
         ∂H/∂x_i has units 1/length).
     max_speed : float
         The speed limit; a faster command is scaled down, keeping its direction.
+    max_turn_rate : float
+        The frontier term (eq. 28) grows like 1/‖p_r − x_i‖ and moves the robot
+        around the reflex vertex p_r, turning its frontiers at |u|/‖p_r − x_i‖
+        rad/s.  The speed is also capped at ``max_turn_rate · ‖p_r − x_i‖`` for
+        the nearest reflex vertex the robot sees, so that a sampled controller
+        (control period ~0.05 s) turns a frontier by a few milliradians per
+        period and follows the monotone flow of Theorem 1 instead of hopping
+        round the vertex.  Scaling u by a positive factor keeps dH/dt ≥ 0 (eq. 32).
     unlimited : bool
         Treat every sensor as unlimited: eq. (34), the Lu et al. (2011) case.
 
@@ -194,6 +218,7 @@ class VisibilityPowerController:
 
     gain: float = 1.0
     max_speed: float = 0.2
+    max_turn_rate: float = 0.1
     unlimited: bool = False
 
     def __post_init__(self):
@@ -201,10 +226,14 @@ class VisibilityPowerController:
             raise ValueError(f"gain must be a positive number, got {self.gain!r}")
         if not self.max_speed > 0:
             raise ValueError(f"max_speed must be positive, got {self.max_speed!r}")
+        if not self.max_turn_rate > 0:
+            raise ValueError(f"max_turn_rate must be positive, got {self.max_turn_rate!r}")
 
     def __call__(self, view: LocalView) -> np.ndarray:
-        g = local_gradient(view, self.unlimited)
-        return limit_speed(project_at_boundary(view, g), self.gain, self.max_speed)
+        ex = _exposed(view, self.unlimited)
+        g = arc_term(ex, view.density, view.area) + frontier_term(ex, view, view.density, view.area)
+        u = project_at_boundary(view, g)
+        return limit_speed(u, self.gain, min(self.max_speed, self.max_turn_rate * _reflex_distance(view)))
 
 
 def gradient(env: Environment, positions, radii, density: Density | None = None) -> np.ndarray:

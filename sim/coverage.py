@@ -105,7 +105,7 @@ class Density:
         x0 = self.env.bounds[0]
         span = np.maximum(x - x0, 0.0)
         n = max(
-            1, int(math.ceil(self.panels * float(np.max(span, initial=0.0)) / max(self.env.diameter, 1e-300)))
+            1, math.ceil(self.panels * float(np.max(span, initial=0.0)) / max(self.env.diameter, 1e-300))
         )
         edges = np.linspace(0.0, 1.0, n + 1)
         lo, hi = edges[:-1], edges[1:]

@@ -103,8 +103,11 @@ def _sweep(px, py, V, nxt, prv, tol):
     at_vertex = -1
     on_edge = -1
     tol2 = tol * tol
+    # Vertices snap from 100x farther than edges: between the two radii the edge-wedge
+    # sweep would work with a vertex closer than its own round-off.
+    vtol2 = 1e4 * tol2
     for k in range(m):
-        if X[k] * X[k] + Y[k] * Y[k] <= tol2:
+        if X[k] * X[k] + Y[k] * Y[k] <= vtol2:
             at_vertex = k
             break
     if at_vertex < 0:
@@ -417,8 +420,9 @@ def _arrays(env: Environment) -> _Arrays:
             prv.append(base + (idx - 1) % k)
             base += k
         scale = float(np.abs(vertices).max()) + env.diameter
-        # 1e-14 relative: a few ulps above the rounding of inputs such as edge midpoints, and
-        # small enough that the jump of VP at a reflex vertex is not blurred by more than that.
+        # 1e-14 relative (1e-12 for vertices, see _sweep): a few ulps above the rounding of
+        # inputs such as edge midpoints, and small enough that the jump of VP at a reflex vertex
+        # is blurred only for points closer to it than that.
         arrays = _Arrays(vertices, np.concatenate(nxt), np.concatenate(prv), 1e-14 * scale)
         _ARRAYS[env] = arrays
     return arrays

@@ -1,0 +1,247 @@
+"""Baseline: the range-limited power-diagram law with Euclidean sensing discs, blind to occlusion.
+
+Source: J. Cortés, S. Martínez, F. Bullo, "Spatially-distributed coverage
+optimization and control with limited-range interactions", ESAIM: Control,
+Optimisation and Calculus of Variations 11 (2005) 691-719 — the area objective
+H_E(X) = ∫_{∪_i B_i ∩ A} φ and its gradient over the range-limited Voronoi
+cells — in its heterogeneous power-diagram form (the range-limited power
+diagram of Definition 3 with the cells clipped to B_i), which is eq. (33) of
+Kantaros, Thanou & Tzes (2015) applied as if nothing ever blocked the view.
+It is what a user would run without the paper.
+
+Law
+---
+Cell_i = B_i ∩ A ∩ V^i_pd, the power cell of Definition 3 taken over the
+robots of B_c^i only (eq. 12; a disc B_j can touch B_i only if
+‖x_i − x_j‖ < r_i + r_j ≤ r_i + R_max, so this is exact), and
+
+    u_i = gain · ∫_{∂Cell_i ∩ ∂B_i} φ(q) n_o(q) dq,       (eq. 33 form)
+
+projected onto ∂A for a robot on the boundary (eqs. 30-31, as the paper's law,
+so that no law pushes a robot out of A) and followed by the direction-keeping
+speed limit.  Units are those of the paper's law: H_E is a fraction of A, the
+uniform density is φ = 1/|A|.  On the circle ∂B_i the power
+distance of i is 0, so a point of it is in i's power cell iff it lies outside
+every other (open) disc B_j: the arcs are the parts of the circle that lie in A
+and in no other disc, found exactly (circle-segment and circle-circle
+intersections, each piece classified at its midpoint).  For uniform φ the
+integral is closed-form, ∫ (cos θ, sin θ) r dθ; otherwise Gauss-Legendre
+quadrature on each arc.  Of two coincident robots with equal radii (the set S
+of eq. 13) the lower index keeps the common circle, so the pair is counted
+once, as in Lemma 3.
+
+What of A it uses
+-----------------
+A Euclidean disc ignores walls, so the arcs of B_i that pass behind a wall,
+out of sight, still count: the law clips with A's full polygon within B_i, not
+with the robot's visibility polygon.  It therefore needs a map of A (the
+``env`` field): every edge of ∂A within distance r_i of x_i, including the
+parts it cannot see.  In a non-convex A the "cell" may hence contain points of
+another room; that is the baseline's model, not a bug.  It does not use the
+visibility data of the local view.  Its coverage is still scored by the true,
+visibility-limited H (``sim.coverage.coverage``) by whoever runs it.
+
+In a convex A (VP_i = A, no frontiers) this law equals the paper's law
+(Remark 3, eq. 33); ``tests/test_baselines.py`` checks that, and checks the
+law against central finite differences of |∪ B_i ∩ A|.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+
+from controllers.base import LocalView, limit_speed, validate_robots
+from controllers.visibility_power import project_at_boundary
+from sim.environment import Environment
+from sim.geodesic import arc_density_integrals, circle_circle_angles, circle_segment_angles
+
+__all__ = ["EuclideanPowerController", "euclidean_arcs", "euclidean_gradient"]
+
+
+def euclidean_arcs(env: Environment, center, radius: float, others, other_radii, covers_ties=None):
+    """The arcs of ∂B(center, radius) that lie in A and in no other open disc.
+
+    Parameters
+    ----------
+    env : Environment
+    center : array_like, shape (2,)
+    radius : float
+    others, other_radii : array_like, shapes (k, 2) and (k,)
+        The other discs.
+    covers_ties : array_like of bool, shape (k,), optional
+        For an other disc identical to this one, whether it takes the common
+        circle (then this disc gets nothing there).
+
+    Returns
+    -------
+    lo, hi : ndarray
+        Angle intervals [lo, hi] (radians about ``center``).
+
+    Examples
+    --------
+    A unit disc centred on a wall of a square keeps the half circle inside:
+
+    >>> env = Environment([(0, 0), (4, 0), (4, 4), (0, 4)])
+    >>> lo, hi = euclidean_arcs(env, (0.0, 2.0), 1.0, np.empty((0, 2)), [])
+    >>> np.round((hi - lo) / np.pi, 12).tolist()
+    [1.0]
+    """
+    c = np.asarray(center, dtype=float)
+    C = np.asarray(others, dtype=float).reshape(-1, 2)
+    R = np.asarray(other_radii, dtype=float).reshape(-1)
+    ties = np.zeros(len(C), dtype=bool) if covers_ties is None else np.asarray(covers_ties, dtype=bool)
+    d = np.hypot(*(C - c).T) if len(C) else np.empty(0)
+    near = (d < radius + R) & (d + R > radius)
+    C, R, d, ties = C[near], R[near], d[near], ties[near]
+    edges = env.edges
+    a, b = edges[:, 0], edges[:, 1]
+    ab = b - a
+    t = np.clip(np.einsum("ij,ij->i", c - a, ab) / np.einsum("ij,ij->i", ab, ab), 0.0, 1.0)
+    closest = np.hypot(*(a + t[:, None] * ab - c).T)
+    farthest = np.maximum(np.hypot(*(a - c).T), np.hypot(*(b - c).T))
+    crossing = (closest <= radius) & (farthest >= radius)
+    ang = np.concatenate(
+        [circle_segment_angles(c, radius, edges[crossing]), circle_circle_angles(c, radius, C, R)]
+    )
+    if len(ang) == 0:
+        lo, hi = np.array([0.0]), np.array([2 * math.pi])
+    else:
+        u = np.unique(ang)
+        lo, hi = u, np.append(u[1:], u[0] + 2 * math.pi)
+    mid = 0.5 * (lo + hi)
+    mx = c[0] + radius * np.cos(mid)
+    my = c[1] + radius * np.sin(mid)
+    keep = shapely.contains_xy(env.polygon, mx, my)
+    for cj, rj, tie, dj in zip(C, R, ties, d, strict=True):
+        dist = np.hypot(mx - cj[0], my - cj[1])
+        same = dj == 0.0 and rj == radius
+        keep &= ~((dist <= rj) if (same and tie) else (dist < rj))
+    return lo[keep], hi[keep]
+
+
+def _arc_gradient(env, center, radius, others, other_radii, ties, density, area) -> np.ndarray:
+    lo, hi = euclidean_arcs(env, center, radius, others, other_radii, ties)
+    if len(lo) == 0:
+        return np.zeros(2)
+    vec, _ = arc_density_integrals(density, center, radius, lo, hi)
+    # Uniform density is φ = 1/|A|, as for H (eq. 2) and the paper's law.
+    return vec.sum(axis=0) / area if density is None else vec.sum(axis=0)
+
+
+def euclidean_gradient(env: Environment, positions, radii, density=None) -> np.ndarray:
+    """∂H_E/∂x_i = ∫_{∂Cell_i ∩ ∂B_i} φ n_o dq for every robot, H_E = ∫_{∪ B_i ∩ A} φ.
+
+    Like H (eq. 2) in ``sim.coverage``, H_E is a fraction of A: the uniform
+    density (``density=None``) is φ = 1/|A|; otherwise ``density`` is a
+    normalised ``sim.coverage.Density``.  ``radii`` may contain ``inf`` (an
+    unlimited disc has no circle inside A and covers everything, so every
+    gradient is then zero).
+
+    Examples
+    --------
+    >>> env = Environment([(0, 0), (4, 0), (4, 4), (0, 4)])
+    >>> g = euclidean_gradient(env, [(0.5, 2.0), (3.5, 2.0)], [1.0, 1.0])
+    >>> (np.round(g * env.area, 12) + 0.0).tolist()  # ∫ n_o over the half circle inside: (±√3, 0)
+    [[1.732050807569, 0.0], [-1.732050807569, 0.0]]
+    """
+    x, r = validate_robots(env, positions, radii)
+    out = np.zeros((len(x), 2))
+    for i in range(len(x)):
+        if math.isinf(r[i]):
+            continue
+        others = np.delete(np.arange(len(x)), i)
+        ties = others < i
+        out[i] = _arc_gradient(env, x[i], r[i], x[others], r[others], ties, density, env.area)
+    return out
+
+
+@dataclass(frozen=True)
+class EuclideanPowerController:
+    """Cortés-Martínez-Bullo (2005) coverage law with heterogeneous power cells and Euclidean discs.
+
+    ``u_i = limit(gain · proj(∫_{∂Cell_i ∩ ∂B_i} φ n_o dq), max_speed)``, see the module docstring;
+    proj is the projection onto ∂A of eqs. (30-31) for a robot on the boundary.
+
+    Parameters
+    ----------
+    gain : float
+        Positive finite gain on the gradient (which has units 1/length: H_E is a fraction).
+    max_speed : float
+        Positive speed limit (``inf`` for none); the direction is kept.
+    env : Environment
+        The map of A the law assumes (it clips B_i with A's polygon, including
+        walls the robot cannot see).  Required when the controller is called.
+
+    Examples
+    --------
+    >>> from controllers.base import local_views
+    >>> env = Environment([(0, 0), (4, 0), (4, 4), (0, 4)])
+    >>> law = EuclideanPowerController(gain=1.0, max_speed=10.0, env=env)
+    >>> views = local_views(env, [(0.5, 2.0), (3.5, 2.0)], [1.0, 1.0])
+    >>> (np.round(law(views[0]) * env.area, 12) + 0.0).tolist()
+    [1.732050807569, 0.0]
+    """
+
+    gain: float = 1.0
+    max_speed: float = 0.2
+    env: Environment | None = None
+
+    def __post_init__(self):
+        _check_gains(type(self).__name__, self.gain, self.max_speed)
+        if self.env is not None and not isinstance(self.env, Environment):
+            raise TypeError(
+                f"{type(self).__name__}.env must be an Environment, got {type(self.env).__name__}"
+            )
+
+    def gradient(self, view: LocalView) -> np.ndarray:
+        """∂H_E/∂x_i = ∫_{∂Cell_i ∩ ∂B_i} φ n_o dq from robot i's local view (before projection, gain, limit)."""
+        env = _need_env(self, view)
+        if math.isinf(view.radius) or view.radius >= view.r_inf:
+            return np.zeros(2)
+        ids = np.asarray(view.neighbour_ids, dtype=int)
+        ties = ids < view.index
+        return _arc_gradient(
+            env,
+            view.position,
+            view.radius,
+            view.neighbour_positions,
+            view.neighbour_radii,
+            ties,
+            view.density,
+            view.area,
+        )
+
+    def __call__(self, view: LocalView) -> np.ndarray:
+        return limit_speed(project_at_boundary(view, self.gradient(view)), self.gain, self.max_speed)
+
+
+def _check_gains(name: str, gain, max_speed) -> None:
+    for key, val in (("gain", gain), ("max_speed", max_speed)):
+        if isinstance(val, bool) or not isinstance(val, (int, float)):
+            raise TypeError(f"{name}.{key} must be a number, got {val!r}")
+    if not (math.isfinite(gain) and gain > 0):
+        raise ValueError(f"{name}.gain must be a positive finite number, got {gain!r}")
+    if not (max_speed > 0):
+        raise ValueError(f"{name}.max_speed must be positive, got {max_speed!r}")
+
+
+def _need_env(ctrl, view) -> Environment:
+    name = type(ctrl).__name__
+    if not isinstance(view, LocalView):
+        raise TypeError(f"{name} must be called on a controllers.base.LocalView, got {type(view).__name__}")
+    if ctrl.env is None:
+        raise ValueError(f"{name} needs the map of A: construct it with env=<Environment>")
+    p = np.asarray(view.position, dtype=float)
+    if p.shape != (2,) or not np.isfinite(p).all():
+        raise ValueError(f"robot {view.index}: position {p.tolist()} is not a finite (x, y) pair")
+    if not (view.radius > 0):
+        raise ValueError(f"robot {view.index}: sensing radius must be positive, got {view.radius}")
+    if not ctrl.env.contains(p):
+        raise ValueError(
+            f"robot {view.index}: position {p.tolist()} is outside the environment {ctrl.env.name!r}"
+        )
+    return ctrl.env

@@ -1,0 +1,39 @@
+"""Theorem 1 in discrete time: along kinematic rollouts H does not fall and robots stay in A."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from catalogue import CASES
+from robots import random_configuration
+
+from controllers.rollout import clip_step, rollout
+from controllers.visibility_power import VisibilityPowerController
+from sim.environment import Environment
+
+STEPS_PER_CASE = 1000  # 10 catalogue environments: 10^4 steps in all
+# A gradient step dt·u changes H by dt·|∇H|² − O(dt²); the kinks of H (a frontier sweeping a
+# vertex) can cost at most a second-order amount, far below the issue's 1e-4 bound.
+MAX_DROP = 1e-4
+
+
+@pytest.mark.parametrize("case", CASES, ids=str)
+def test_H_never_falls_and_robots_stay_inside(case):
+    env = case.env
+    rng = np.random.default_rng(2015)
+    x, r = random_configuration(env, rng, n_max=6)
+    law = VisibilityPowerController()  # the default gain and speed limit
+    run = rollout(env, x, r, law, steps=STEPS_PER_CASE)  # the default step
+    drops = -np.diff(run.coverage)
+    assert drops.max() <= MAX_DROP, (case.name, drops.max(), int(np.argmax(drops)))
+    assert run.coverage[-1] >= run.coverage[0]
+    assert run.coverage[-1] > run.coverage[0] or run.coverage[0] >= 1 - 1e-12
+    inside = [env.contains(p) for p in run.positions.reshape(-1, 2)]
+    assert all(inside)
+
+
+def test_clip_step_stops_on_the_wall():
+    env = Environment([(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)])
+    end = clip_step(env, (1.5, 0.5), (0.0, 2.0))
+    assert end.tolist() == [1.5, 1.0]
+    assert env.contains(end)
