@@ -477,7 +477,7 @@ class Visibility:
     @cached_property
     def polygon(self) -> shapely.Polygon:
         """VP as a shapely polygon."""
-        return shapely.polygons(self.vertices)
+        return _polygon(self.vertices)
 
     @property
     def area(self) -> float:
@@ -578,6 +578,16 @@ def _in_closed_domain(px, py, V, nxt, tol):
     return inside
 
 
+_RING_OFFSETS = (np.array([0, 0], dtype=np.int64), np.array([0, 1], dtype=np.int64))
+
+
+def _polygon(vertices: np.ndarray) -> shapely.Polygon:
+    """A shapely polygon from an open ring; the ragged-array route is the cheapest shapely offers."""
+    closed = np.concatenate([vertices, vertices[:1]])
+    offsets = (np.array([0, len(closed)], dtype=np.int64), _RING_OFFSETS[1])
+    return shapely.from_ragged_array(shapely.GeometryType.POLYGON, closed, offsets)[0]
+
+
 def visibility_polygon(env: Environment, point) -> shapely.Polygon:
     """VP (eq. 3): the points of A visible from ``point``, as a shapely polygon.
 
@@ -587,7 +597,12 @@ def visibility_polygon(env: Environment, point) -> shapely.Polygon:
     >>> visibility_polygon(env, (2.0, 0.5)).area  # on an edge
     2.25
     """
-    return visibility(env, point).polygon
+    arrays = _arrays(env)
+    x, y = _as_query(env, point, arrays)
+    pts, _labels, _f, _l = _sweep(x, y, arrays.vertices, arrays.nxt, arrays.prv, arrays.tol)
+    if len(pts) < 3:
+        raise ValueError(f"visibility of point ({x!r}, {y!r}) is degenerate in {env.name!r}")
+    return _polygon(pts)
 
 
 def frontiers(env: Environment, point) -> tuple[Frontier, ...]:
