@@ -227,7 +227,7 @@ def _candidate_lines(env, vis_i, xi, ri, others):
         b = np.array([f.b for f in fr])
         n, c = _line_params(a, b)
         rows.append((n, c, np.full(len(fr), FRONTIER), np.array([f.reflex for f in fr])))
-    for j, xj, rj, vj in others:
+    for j, xj, rj, _vj in others:
         d = xi - xj
         if d @ d == 0.0:
             continue
@@ -348,7 +348,7 @@ def _reflex_for_segments(region: ArcRegion, rings, ring_reflex) -> np.ndarray:
     return out
 
 
-def cells(env: Environment, positions, radii) -> list[Cell]:
+def cells(env: Environment, positions, radii, visibilities=None) -> list[Cell]:
     """All n cells of the range-limited visibility-based power diagram (Def. 5, Algorithm 1).
 
     Parameters
@@ -357,6 +357,8 @@ def cells(env: Environment, positions, radii) -> list[Cell]:
     positions : array_like, shape (n, 2)
     radii : array_like, shape (n,)
         ``math.inf`` marks an unlimited sensor.
+    visibilities : sequence of Visibility, optional
+        The robots' visibility polygons, when already computed this step.
 
     Examples
     --------
@@ -369,7 +371,7 @@ def cells(env: Environment, positions, radii) -> list[Cell]:
     """
     x = np.asarray(positions, dtype=float)
     r = effective_radii(env, radii)
-    vis = [_visibility_of(env, p, i) for i, p in enumerate(x)]
+    vis = visibilities if visibilities is not None else [_visibility_of(env, p, i) for i, p in enumerate(x)]
     packed = pack(vis, r)
     # Algorithm 1 runs on each robot with the robots in B_c^i; by Lemma 4 the
     # cells equal those from every robot known, so one packed pass computes them all
@@ -452,11 +454,28 @@ def _cells_from_packed(env, robots, x, r, vis, packed, ids, known) -> list[Cell]
         c = x[rob]
         nearer_a = np.einsum("ij,ij->i", a - c, a - c) <= np.einsum("ij,ij->i", b - c, b - c)
         reflex[fr] = np.where(nearer_a[:, None], a, b)
+    # exact areas by Green's theorem about each robot's own centre, for all cells at once
+    rob_of_seg = np.repeat(np.asarray(robots), np.diff(seg_ptr))
+    P = seg[:, 0] - x[rob_of_seg]
+    Q = seg[:, 1] - x[rob_of_seg]
+    twice = np.zeros(len(robots))
+    np.add.at(
+        twice, np.repeat(np.arange(len(robots)), np.diff(seg_ptr)), P[:, 0] * Q[:, 1] - P[:, 1] * Q[:, 0]
+    )
+    rr = np.asarray(r, float)[np.asarray(robots)]
+    sweep = np.zeros(len(robots))
+    np.add.at(sweep, np.repeat(np.arange(len(robots)), np.diff(arc_ptr)), arcs[:, 1] - arcs[:, 0])
+    areas = 0.5 * (twice + rr * rr * sweep)
     out = []
     for k, i in enumerate(robots):
         s0, s1 = seg_ptr[k], seg_ptr[k + 1]
-        region = _region_from_pieces(
-            x[i], float(r[i]), seg[s0:s1], lab[s0:s1], arcs[arc_ptr[k] : arc_ptr[k + 1]]
+        region = ArcRegion(
+            x[i].copy(),
+            float(r[i]),
+            seg[s0:s1],
+            lab[s0:s1],
+            arcs[arc_ptr[k] : arc_ptr[k + 1]],
+            float(areas[k]),
         )
         out.append(Cell(int(ids[i]), region, reflex[s0:s1], known[k]))
     return out

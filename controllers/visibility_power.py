@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from controllers.base import LocalView, limit_speed, local_views
+from sim import _kernels
 from sim.coverage import Density, Exposed, exposed_boundary, pack
 from sim.environment import Environment
 from sim.visibility import FRONTIER
@@ -47,22 +48,52 @@ __all__ = [
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
 
 
+def _packed(view: LocalView, unlimited: bool = False):
+    """Robot i and the neighbours overlapping B_i, packed in index order; returns (packed, me, nbs).
+
+    Index order matters: ties on shared boundary pieces go to the lower index, as in H.
+    """
+    r_i = view.r_inf if unlimited else view.radius
+    n = len(view.neighbour_ids)
+    radii = np.full(n, view.r_inf) if unlimited else view.neighbour_radii
+    vis, rads = [], []
+    me = -1
+    if n:
+        d = np.hypot(
+            view.neighbour_positions[:, 0] - view.position[0],
+            view.neighbour_positions[:, 1] - view.position[1],
+        )
+        overlap = (d < r_i + radii).tolist()
+    # neighbour_ids are ascending (they come from np.flatnonzero)
+    for k, j in enumerate(view.neighbour_ids):
+        if me < 0 and j > view.index:
+            me = len(vis)
+            vis.append(view.visibility)
+            rads.append(r_i)
+        if overlap[k]:
+            vis.append(view.neighbour_visibility[k])
+            rads.append(float(radii[k]))
+    if me < 0:
+        me = len(vis)
+        vis.append(view.visibility)
+        rads.append(r_i)
+    nbs = np.array([k for k in range(len(vis)) if k != me], dtype=np.int64)
+    return pack(vis, rads), me, nbs
+
+
 def _exposed(view: LocalView, unlimited: bool = False) -> Exposed:
     """The exposed pieces of robot i's disc, from its own and its neighbours' visibility."""
-    r_i = view.r_inf if unlimited else view.radius
-    radii = np.full(len(view.neighbour_radii), view.r_inf) if unlimited else view.neighbour_radii
-    d = np.hypot(*(view.neighbour_positions - view.position).T) if len(radii) else np.empty(0)
-    # robots overlapping B_i, ordered by index so that ties go to the lower one as in H
-    ids = np.asarray(view.neighbour_ids, dtype=np.int64)
-    keep = np.flatnonzero(d < r_i + radii)
-    order = keep[np.argsort(ids[keep], kind="stable")]
-    n_lower = int(np.sum(ids[order] < view.index))
-    vis = [view.neighbour_visibility[k] for k in order[:n_lower]]
-    vis += [view.visibility] + [view.neighbour_visibility[k] for k in order[n_lower:]]
-    rads = np.concatenate([radii[order[:n_lower]], [r_i], radii[order[n_lower:]]])
-    me = n_lower
-    nbs = [k for k in range(len(vis)) if k != me]
-    return exposed_boundary(pack(vis, rads), me, nbs, 0.5 * view.r_inf)
+    packed, me, nbs = _packed(view, unlimited)
+    return exposed_boundary(packed, me, nbs, 0.5 * view.r_inf)
+
+
+def _uniform_gradient_and_reach(view: LocalView, unlimited: bool = False):
+    """(∂H/∂x_i, distance to the nearest reflex vertex of VP_i) in one compiled pass, uniform φ."""
+    p, me, nbs = _packed(view, unlimited)
+    gx, gy, reach = _kernels.uniform_gradient(
+        me, nbs, p.cx, p.cy, p.cr, p.V, p.L, p.vstart, 1e-9 * 0.5 * view.r_inf, view.area
+    )
+    return np.array([gx, gy]), reach
 
 
 def arc_term(ex: Exposed, density: Density | None, area: float) -> np.ndarray:
@@ -230,10 +261,12 @@ class VisibilityPowerController:
             raise ValueError(f"max_turn_rate must be positive, got {self.max_turn_rate!r}")
 
     def __call__(self, view: LocalView) -> np.ndarray:
-        ex = _exposed(view, self.unlimited)
-        g = arc_term(ex, view.density, view.area) + frontier_term(ex, view, view.density, view.area)
+        if view.density is None:
+            g, reach = _uniform_gradient_and_reach(view, self.unlimited)
+        else:
+            g, reach = local_gradient(view, self.unlimited), _reflex_distance(view)
         u = project_at_boundary(view, g)
-        return limit_speed(u, self.gain, min(self.max_speed, self.max_turn_rate * _reflex_distance(view)))
+        return limit_speed(u, self.gain, min(self.max_speed, self.max_turn_rate * reach))
 
 
 def gradient(env: Environment, positions, radii, density: Density | None = None) -> np.ndarray:

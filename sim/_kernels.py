@@ -438,7 +438,7 @@ def uniform_union_area(nb_ptr, nb_idx, cx, cy, cr, V, L, vstart, eps, ox, oy):
     """|∪ C_i| by Green's theorem over the exposed pieces (coordinates relative to o)."""
     total = 0.0
     for i in range(cx.shape[0]):
-        seg, lab, org, arcs = exposed_one(i, nb_idx[nb_ptr[i] : nb_ptr[i + 1]], cx, cy, cr, V, L, vstart, eps)
+        seg, _lab, _org, arcs = exposed_one(i, nb_idx[nb_ptr[i] : nb_ptr[i + 1]], cx, cy, cr, V, L, vstart, eps)
         for s in range(seg.shape[0]):
             total += (seg[s, 0, 0] - ox) * (seg[s, 1, 1] - oy) - (seg[s, 0, 1] - oy) * (seg[s, 1, 0] - ox)
         a = cx[i] - ox
@@ -726,3 +726,61 @@ def cells_all(robots, nb_ptr, nb_idx, cx, cy, cr, V, L, vstart, ids, eps, shared
         OG[seg_ptr[k] : seg_ptr[k + 1]] = orgs[k]
         A[arc_ptr[k] : arc_ptr[k + 1]] = arcs[k]
     return S, LB, OG, seg_ptr, A, arc_ptr
+
+
+@numba.njit(cache=True)
+def uniform_gradient(i, nbs, cx, cy, cr, V, L, vstart, eps, area):
+    """∂H/∂x_i for the uniform density (eq. 29) and the distance to the nearest reflex vertex of VP_i.
+
+    The arc term is r/|A| ∫(cos θ, sin θ) dθ over the exposed arcs (eq. 22); the
+    frontier term is −n_o (δmax² − δmin²) / (2|A| ‖p_r − x_i‖) per exposed frontier
+    piece (eq. 28), with p_r the end of the piece's VP edge nearer to x_i.
+    """
+    seg, lab, org, arcs = exposed_one(i, nbs, cx, cy, cr, V, L, vstart, eps)
+    gx = 0.0
+    gy = 0.0
+    r = cr[i]
+    for s in range(arcs.shape[0]):
+        t0 = arcs[s, 0]
+        t1 = arcs[s, 1]
+        gx += r * (math.sin(t1) - math.sin(t0))
+        gy += r * (math.cos(t0) - math.cos(t1))
+    xi = cx[i]
+    yi = cy[i]
+    s0 = vstart[i]
+    s1 = vstart[i + 1]
+    for s in range(seg.shape[0]):
+        if lab[s] != FRONTIER:
+            continue
+        dx = seg[s, 1, 0] - seg[s, 0, 0]
+        dy = seg[s, 1, 1] - seg[s, 0, 1]
+        ln = math.hypot(dx, dy)
+        if ln == 0.0:
+            continue
+        a = org[s]
+        b = a + 1 if a + 1 < s1 else s0
+        da = math.hypot(V[a, 0] - xi, V[a, 1] - yi)
+        db = math.hypot(V[b, 0] - xi, V[b, 1] - yi)
+        k = a if da <= db else b
+        prx = V[k, 0]
+        pry = V[k, 1]
+        dist = min(da, db)
+        d0 = math.hypot(seg[s, 0, 0] - prx, seg[s, 0, 1] - pry)
+        d1 = math.hypot(seg[s, 1, 0] - prx, seg[s, 1, 1] - pry)
+        integral = 0.5 * abs(d1 * d1 - d0 * d0)
+        # the piece runs with C_i on its left: the outward normal is its right normal
+        gx -= dy / ln * integral / dist
+        gy -= -dx / ln * integral / dist
+    best = np.inf
+    for k in range(s0, s1):
+        kp = k - 1 if k > s0 else s1 - 1
+        kn = k + 1 if k + 1 < s1 else s0
+        ex0 = V[k, 0] - V[kp, 0]
+        ey0 = V[k, 1] - V[kp, 1]
+        ex1 = V[kn, 0] - V[k, 0]
+        ey1 = V[kn, 1] - V[k, 1]
+        if ex0 * ey1 - ey0 * ex1 < 0.0:
+            d = math.hypot(V[k, 0] - xi, V[k, 1] - yi)
+            if 0.0 < d < best:
+                best = d
+    return gx / area, gy / area, best

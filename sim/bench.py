@@ -95,7 +95,12 @@ def bench_geometry(repeats: int = 20) -> list[dict]:
 
         wall, cpu = _both(query, max(3, repeats // 4))
         rows.append(
-            {"what": "visibility_polygon", "m": m, "wall_us": 1e6 * wall / len(pts), "cpu_us": 1e6 * cpu / len(pts)}
+            {
+                "what": "visibility_polygon",
+                "m": m,
+                "wall_us": 1e6 * wall / len(pts),
+                "cpu_us": 1e6 * cpu / len(pts),
+            }
         )
         ref = _visilibity_time(env, pts)
         if ref is not None:
@@ -138,6 +143,7 @@ def bench_control(repeats: int = 10) -> list[dict]:
     from controllers.base import local_views
     from controllers.partition import cells
     from controllers.visibility_power import VisibilityPowerController
+    from sim.visibility import visibility
 
     law = VisibilityPowerController()
     rows = []
@@ -145,8 +151,11 @@ def bench_control(repeats: int = 10) -> list[dict]:
         env, x, r = _robots(n)
 
         def step(env=env, x=x, r=r):
-            cells(env, x, r)
-            return [law(v) for v in local_views(env, x, r)]
+            # one visibility polygon per robot per step, shared by the cells and the views,
+            # as the world loop does
+            vis = [visibility(env, p) for p in x]
+            cells(env, x, r, vis)
+            return [law(v) for v in local_views(env, x, r, visibilities=vis)]
 
         wall, cpu = _both(step, repeats)
         rows.append({"what": "cells + n control vectors", "n": n, "wall_ms": 1e3 * wall, "cpu_ms": 1e3 * cpu})

@@ -104,9 +104,7 @@ class Density:
         y = np.asarray(y, float)
         x0 = self.env.bounds[0]
         span = np.maximum(x - x0, 0.0)
-        n = max(
-            1, math.ceil(self.panels * float(np.max(span, initial=0.0)) / max(self.env.diameter, 1e-300))
-        )
+        n = max(1, math.ceil(self.panels * float(np.max(span, initial=0.0)) / max(self.env.diameter, 1e-300)))
         edges = np.linspace(0.0, 1.0, n + 1)
         lo, hi = edges[:-1], edges[1:]
         t = (0.5 * (hi - lo)[:, None] * _GL_NODES[None, :] + 0.5 * (hi + lo)[:, None]).ravel()
@@ -244,12 +242,12 @@ class Packed:
 def pack(visibilities, radii) -> Packed:
     """Pack visibility polygons and radii (already effective: no inf) for the kernels."""
     vis = list(visibilities)
-    cx = np.array([v.point[0] for v in vis], float)
-    cy = np.array([v.point[1] for v in vis], float)
+    pts = np.array([v.point for v in vis], float).reshape(-1, 2)
+    cx = np.ascontiguousarray(pts[:, 0])
+    cy = np.ascontiguousarray(pts[:, 1])
     cr = np.asarray(radii, float).reshape(-1)
-    sizes = [len(v.vertices) for v in vis]
     vstart = np.zeros(len(vis) + 1, np.int64)
-    vstart[1:] = np.cumsum(sizes)
+    vstart[1:] = np.cumsum([len(v.vertices) for v in vis])
     if vis:
         V = np.ascontiguousarray(np.concatenate([v.vertices for v in vis]), float)
         L = np.ascontiguousarray(np.concatenate([v.labels for v in vis]), np.int64)
