@@ -18,7 +18,7 @@ from typing import Protocol
 
 import numpy as np
 
-from sim.coverage import Density, effective_radii
+from sim.coverage import Density, as_density, effective_radii
 from sim.environment import Environment
 from sim.visibility import Visibility, visibility
 
@@ -184,6 +184,7 @@ def local_views(env, positions, radii, density=None, visibilities=None) -> list[
     """All n local views, sharing one visibility computation per robot."""
     x, r = validate_robots(env, positions, radii)
     r = effective_radii(env, r)
+    density = as_density(env, density)
     vis = visibilities if visibilities is not None else [visibility(env, p) for p in x]
     d = np.hypot(x[:, None, 0] - x[None, :, 0], x[:, None, 1] - x[None, :, 1])
     return [_view(env, x, r, i, d[i], density, vis) for i in range(len(x))]

@@ -38,6 +38,7 @@ __all__ = [
     "Density",
     "Exposed",
     "GaussianMixture",
+    "as_density",
     "coverage",
     "exposed_boundary",
     "gaussian_mixture",
@@ -164,6 +165,25 @@ def gaussian_mixture(env: Environment, means, sigmas, weights=None) -> GaussianM
         return (weights * np.exp(-0.5 * d2 / sigmas**2) / (2 * math.pi * sigmas**2)).sum(-1)
 
     return GaussianMixture(func, env, means=means, sigmas=sigmas, weights=weights)
+
+
+def as_density(env: Environment, density) -> Density | None:
+    """``None`` (uniform), a :class:`Density`, or a vectorised callable φ(x, y) ≥ 0 to normalise over A.
+
+    Examples
+    --------
+    >>> env = Environment([(0, 0), (1, 0), (1, 1), (0, 1)])
+    >>> phi = as_density(env, lambda x, y: 2.0 * x)
+    >>> round(float(phi(0.5, 0.5)), 12)
+    1.0
+    """
+    if density is None or isinstance(density, Density):
+        return density
+    if not callable(density):
+        raise ValueError(
+            f"density must be None, a Density or a callable phi(x, y), got {type(density).__name__}"
+        )
+    return Density(density, env)
 
 
 def _segments_integral(density: Density, P, Q) -> float:
@@ -378,8 +398,11 @@ def coverage(env: Environment, positions, radii, density: Density | None = None)
     positions : array_like, shape (n, 2)
     radii : array_like, shape (n,)
         Sensing radii; ``math.inf`` for unlimited sensors.
-    density : Density, optional
-        A normalised density (``∫_A φ = 1``); see :func:`gaussian_mixture`.
+    density : Density or callable, optional
+        A density (``∫_A φ = 1``; see :func:`gaussian_mixture`), or any
+        vectorised callable φ(x, y) ≥ 0, which is normalised over A.  Its
+        integral is taken by Gauss–Legendre quadrature along the exact boundary
+        pieces (Green's theorem), closed form in x for Gaussian mixtures.
 
     Examples
     --------
@@ -390,6 +413,7 @@ def coverage(env: Environment, positions, radii, density: Density | None = None)
     True
     """
     o = env.outer.mean(axis=0)
+    density = as_density(env, density)
     if density is None:
         x, r, _vis_list, p = _prepare(env, positions, radii)
         ptr, idx = overlap_lists(x, r)

@@ -229,3 +229,19 @@ def test_coincident_equal_robots_are_handled():
     g = gradient(env, x, [0.8, 0.8, 0.5])
     assert np.array_equal(g[1], [0.0, 0.0])
     assert g[0][0] < 0  # the kept cell is pushed away from the overlapping robot on its right
+
+
+def test_plain_callable_density_is_normalised_and_differentiated():
+    """A vectorised callable φ(x, y) is normalised over A; H and eq. (29) follow it."""
+    env = CASES[1].env  # L
+
+    def phi(x, y):
+        return 1.0 + 4.0 * x * x * y
+
+    # generic radii: none of these circles is tangent to a wall
+    x = np.array([(0.23, 0.27), (0.71, 0.22), (0.26, 1.03)])
+    r = np.array([0.31, 0.26, 0.37])
+    g = gradient(env, x, r, phi)
+    fd = _fd(env, x, r, phi, H_STEP)
+    assert _relative_error(g, fd, env) <= AGREE
+    assert 0 < coverage(env, x, r, phi) < 1
