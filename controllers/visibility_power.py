@@ -166,8 +166,10 @@ def _reflex_distance(view: LocalView) -> float:
     e_in = v - np.roll(v, 1, axis=0)
     e_out = np.roll(v, -1, axis=0) - v
     turn = e_in[:, 0] * e_out[:, 1] - e_in[:, 1] * e_out[:, 0]
+    size = np.hypot(*e_in.T) * np.hypot(*e_out.T)
     d = np.hypot(*(v - view.position).T)
-    mask = (turn < 0) & (d > 0)
+    # a right turn by less than 1e-9 rad is a round-off kink of a straight wall, not a corner
+    mask = (turn < -1e-9 * size) & (d > 0)
     return float(d[mask].min()) if mask.any() else math.inf
 
 

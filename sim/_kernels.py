@@ -779,7 +779,8 @@ def uniform_gradient(i, nbs, cx, cy, cr, V, L, vstart, eps, area):
         ey0 = V[k, 1] - V[kp, 1]
         ex1 = V[kn, 0] - V[k, 0]
         ey1 = V[kn, 1] - V[k, 1]
-        if ex0 * ey1 - ey0 * ex1 < 0.0:
+        # a right turn by less than 1e-9 rad is a round-off kink of a straight wall, not a corner
+        if ex0 * ey1 - ey0 * ex1 < -1e-9 * math.hypot(ex0, ey0) * math.hypot(ex1, ey1):
             d = math.hypot(V[k, 0] - xi, V[k, 1] - yi)
             if 0.0 < d < best:
                 best = d
