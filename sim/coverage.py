@@ -387,7 +387,7 @@ def _green_uniform(ex: Exposed, o) -> float:
     return 0.5 * total
 
 
-def coverage(env: Environment, positions, radii, density: Density | None = None) -> float:
+def coverage(env: Environment, positions, radii, density: Density | None = None, visibilities=None) -> float:
     """H(X) (eq. 2): the φ-weighted area covered by the visibility discs.
 
     With the default uniform density φ = 1/|A| it is the covered fraction of A.
@@ -403,6 +403,8 @@ def coverage(env: Environment, positions, radii, density: Density | None = None)
         vectorised callable φ(x, y) ≥ 0, which is normalised over A.  Its
         integral is taken by Gauss–Legendre quadrature along the exact boundary
         pieces (Green's theorem), closed form in x for Gaussian mixtures.
+    visibilities : sequence of Visibility, optional
+        The robots' visibility polygons, when already computed.
 
     Examples
     --------
@@ -415,12 +417,12 @@ def coverage(env: Environment, positions, radii, density: Density | None = None)
     o = env.outer.mean(axis=0)
     density = as_density(env, density)
     if density is None:
-        x, r, _vis_list, p = _prepare(env, positions, radii)
+        x, r, _vis_list, p = _prepare(env, positions, radii, visibilities)
         ptr, idx = overlap_lists(x, r)
         eps = 1e-9 * env.diameter
         area = _kernels.uniform_union_area(ptr, idx, p.cx, p.cy, p.cr, p.V, p.L, p.vstart, eps, o[0], o[1])
         return area / env.area
-    exposed = exposed_all(env, positions, radii)
+    exposed = exposed_all(env, positions, radii, visibilities)
     total = 0.0
     for ex in exposed:
         total += _segments_integral(density, ex.segments[:, 0], ex.segments[:, 1])

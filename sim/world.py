@@ -465,8 +465,12 @@ class World:
         from controllers.partition import cells
         from sim.coverage import coverage
 
-        h = coverage(self.env, x, self.radii, self.config.density)
-        cs = cells(self.env, x, self.radii)
+        from sim.visibility import visibility
+
+        # scored with the true, analytic visibility whatever the robots sense
+        vis = [visibility(self.env, p) for p in x]
+        h = coverage(self.env, x, self.radii, self.config.density, vis)
+        cs = cells(self.env, x, self.radii, vis)
         return h, np.array([c.area for c in cs]), tuple(tuple(int(j) for j in c.neighbours) for c in cs)
 
     def run(self, duration: float, progress=None) -> Recording:
