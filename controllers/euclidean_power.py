@@ -37,8 +37,9 @@ out of sight, still count: the law clips with A's full polygon within B_i, not
 with the robot's visibility polygon.  It therefore needs a map of A (the
 ``env`` field): every edge of ∂A within distance r_i of x_i, including the
 parts it cannot see.  In a non-convex A the "cell" may hence contain points of
-another room; that is the baseline's model, not a bug.  It does not use the
-visibility data of the local view.  Its coverage is still scored by the true,
+another room; that is the baseline's model, not a bug.  Of the visibility
+data of the local view it uses only the two walls meeting at x_i when the
+robot is on ∂A (the projection of eqs. 30-31).  Its coverage is still scored by the true,
 visibility-limited H (``sim.coverage.coverage``) by whoever runs it.
 
 In a convex A (VP_i = A, no frontiers) this law equals the paper's law
@@ -56,6 +57,7 @@ import shapely
 
 from controllers.base import LocalView, limit_speed, validate_robots
 from controllers.visibility_power import project_at_boundary
+from sim.coverage import effective_radii
 from sim.environment import Environment
 from sim.geodesic import arc_density_integrals, circle_circle_angles, circle_segment_angles
 
@@ -95,7 +97,8 @@ def euclidean_arcs(env: Environment, center, radius: float, others, other_radii,
     R = np.asarray(other_radii, dtype=float).reshape(-1)
     ties = np.zeros(len(C), dtype=bool) if covers_ties is None else np.asarray(covers_ties, dtype=bool)
     d = np.hypot(*(C - c).T) if len(C) else np.empty(0)
-    near = (d < radius + R) & (d + R > radius)
+    # Discs whose circle crosses this one, contain part of it, or coincide with it (tie rule below).
+    near = ((d < radius + R) & (d + R > radius)) | ((d == 0.0) & (R == radius))
     C, R, d, ties = C[near], R[near], d[near], ties[near]
     edges = env.edges
     a, b = edges[:, 0], edges[:, 1]
@@ -117,9 +120,12 @@ def euclidean_arcs(env: Environment, center, radius: float, others, other_radii,
     my = c[1] + radius * np.sin(mid)
     keep = shapely.contains_xy(env.polygon, mx, my)
     for cj, rj, tie, dj in zip(C, R, ties, d, strict=True):
-        dist = np.hypot(mx - cj[0], my - cj[1])
-        same = dj == 0.0 and rj == radius
-        keep &= ~((dist <= rj) if (same and tie) else (dist < rj))
+        if dj == 0.0 and rj == radius:
+            # An identical disc covers the whole circle iff it wins the tie; round-off must not decide.
+            if tie:
+                keep[:] = False
+            continue
+        keep &= ~(np.hypot(mx - cj[0], my - cj[1]) < rj)
     return lo[keep], hi[keep]
 
 
@@ -149,10 +155,9 @@ def euclidean_gradient(env: Environment, positions, radii, density=None) -> np.n
     [[1.732050807569, 0.0], [-1.732050807569, 0.0]]
     """
     x, r = validate_robots(env, positions, radii)
+    r = effective_radii(env, r)  # R_∞ > diam(A): no arc of an unlimited disc lies in A
     out = np.zeros((len(x), 2))
     for i in range(len(x)):
-        if math.isinf(r[i]):
-            continue
         others = np.delete(np.arange(len(x)), i)
         ties = others < i
         out[i] = _arc_gradient(env, x[i], r[i], x[others], r[others], ties, density, env.area)

@@ -24,9 +24,9 @@ eq. (28).  With φ ≡ c the inner integral is c ∫ δ dδ = c (δmax² − δm
 with c = 1/|A| for the uniform density of H (eq. 2).
 
 Implementation: a thin wrapper around the paper's controller
-(``controllers.visibility_power.local_gradient`` with every radius, the
-robot's and its neighbours', treated as unlimited), so the frontier term is
-the one tested there, with the boundary projection of eqs. (30-31).  What of A
+(``VisibilityPowerController(unlimited=True)``: every radius, the robot's and
+its neighbours', treated as unlimited), so the frontier term is the one tested
+there, with the boundary projection of eqs. (30-31) and the same speed limits.  What of A
 it uses is what the paper's law uses: the robot's own visibility polygon and
 those broadcast by the robots in B_c^i; no map.  Its coverage is scored by
 the true, range-limited H by whoever runs it.
@@ -34,15 +34,18 @@ the true, range-limited H by whoever runs it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import dataclasses
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from controllers.base import LocalView, limit_speed
+from controllers.base import LocalView
 from controllers.euclidean_power import _check_gains
-from controllers.visibility_power import local_gradient, project_at_boundary
+from controllers.visibility_power import VisibilityPowerController, local_gradient
 
 __all__ = ["UnlimitedVisibilityController"]
+
+_PAPER_DEFAULTS = {f.name: f.default for f in dataclasses.fields(VisibilityPowerController)}
 
 
 @dataclass(frozen=True)
@@ -55,6 +58,15 @@ class UnlimitedVisibilityController:
         Positive finite gain on the gradient (units 1/length: H is a fraction).
     max_speed : float
         Positive speed limit (``inf`` for none); the direction is kept.
+    max_turn_rate : float
+        The paper controller's cap on the speed near a reflex vertex (see
+        ``VisibilityPowerController``), with the same default.
+
+    The law is exact when the local view was built with unlimited radii
+    (``r = inf``): B_c^i (radius r_i + R_max, eq. 12) then holds every robot, as
+    unlimited sensors need.  A view built with finite radii knows only the
+    robots within r_i + R_max, and the law then ignores the cells of the others
+    (Lu et al.'s law with range-limited communication).
 
     Examples
     --------
@@ -62,22 +74,32 @@ class UnlimitedVisibilityController:
     frontier, from the reflex vertex (0.5, 0.5) to (0, 1): δmax² = 1/2,
     ‖p_r − x‖ = √2/4, n_o = (1, 1)/√2, so u = −(1, 1)/√2 · (1/4)/(√2/4) = (−½, −½).
 
+    >>> import math
     >>> from controllers.base import local_views
     >>> from sim.environment import Environment
     >>> env = Environment([(0, 0), (1, 0), (1, 0.5), (0.5, 0.5), (0.5, 1.5), (0, 1.5)])
     >>> law = UnlimitedVisibilityController(gain=1.0, max_speed=10.0)
-    >>> np.round(law(local_views(env, [(0.75, 0.25)], [0.1])[0]), 12).tolist()
+    >>> np.round(law.gradient(local_views(env, [(0.75, 0.25)], [math.inf])[0]), 12).tolist()
     [-0.5, -0.5]
     """
 
     gain: float = 1.0
     max_speed: float = 0.2
+    max_turn_rate: float = _PAPER_DEFAULTS["max_turn_rate"]
+    _law: VisibilityPowerController = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        _check_gains(type(self).__name__, self.gain, self.max_speed)
+        name = type(self).__name__
+        _check_gains(name, self.gain, self.max_speed)
+        try:
+            law = VisibilityPowerController(
+                gain=self.gain, max_speed=self.max_speed, max_turn_rate=self.max_turn_rate, unlimited=True
+            )
+        except ValueError as exc:
+            raise ValueError(f"{name}: {exc}") from None
+        object.__setattr__(self, "_law", law)
 
-    def gradient(self, view: LocalView) -> np.ndarray:
-        """u_i,b of eq. (34) from robot i's local view (before projection, gain and limit)."""
+    def _check(self, view) -> None:
         if not isinstance(view, LocalView):
             raise TypeError(
                 f"{type(self).__name__} must be called on a controllers.base.LocalView, got {type(view).__name__}"
@@ -85,7 +107,12 @@ class UnlimitedVisibilityController:
         p = np.asarray(view.position, dtype=float)
         if p.shape != (2,) or not np.isfinite(p).all():
             raise ValueError(f"robot {view.index}: position {p.tolist()} is not a finite (x, y) pair")
+
+    def gradient(self, view: LocalView) -> np.ndarray:
+        """u_i,b of eq. (34) from robot i's local view (before projection, gain and limits)."""
+        self._check(view)
         return local_gradient(view, unlimited=True)
 
     def __call__(self, view: LocalView) -> np.ndarray:
-        return limit_speed(project_at_boundary(view, self.gradient(view)), self.gain, self.max_speed)
+        self._check(view)
+        return self._law(view)
