@@ -464,7 +464,6 @@ class World:
     def _record(self, x):
         from controllers.partition import cells
         from sim.coverage import coverage
-
         from sim.visibility import visibility
 
         # scored with the true, analytic visibility whatever the robots sense
