@@ -256,6 +256,8 @@ def _circle_breaks_segment(P0, P1, Q0, Q1, cx, cy, r, out, n):
 
 @numba.njit(cache=True)
 def _push_angle(th, t0, t1, out, n):
+    """Append every turn-equivalent of angle th that lies in (t0, t1); arcs span at most (−π, 3π]."""
+    th = math.atan2(math.sin(th), math.cos(th))
     for w in (-2.0, 0.0, 2.0):
         tt = th + w * math.pi
         if t0 < tt < t1:
@@ -438,7 +440,9 @@ def uniform_union_area(nb_ptr, nb_idx, cx, cy, cr, V, L, vstart, eps, ox, oy):
     """|∪ C_i| by Green's theorem over the exposed pieces (coordinates relative to o)."""
     total = 0.0
     for i in range(cx.shape[0]):
-        seg, _lab, _org, arcs = exposed_one(i, nb_idx[nb_ptr[i] : nb_ptr[i + 1]], cx, cy, cr, V, L, vstart, eps)
+        seg, _lab, _org, arcs = exposed_one(
+            i, nb_idx[nb_ptr[i] : nb_ptr[i + 1]], cx, cy, cr, V, L, vstart, eps
+        )
         for s in range(seg.shape[0]):
             total += (seg[s, 0, 0] - ox) * (seg[s, 1, 1] - oy) - (seg[s, 0, 1] - oy) * (seg[s, 1, 0] - ox)
         a = cx[i] - ox

@@ -130,3 +130,36 @@ def test_two_unlimited_robots_split_along_their_bisector():
     assert c[0].area == pytest.approx(4.0, rel=1e-14)
     assert c[1].area == pytest.approx(4.0, rel=1e-14)
     assert c[0].neighbours == (1,) and c[1].neighbours == (0,)
+
+
+def test_lemma5_when_an_arc_runs_past_two_pi():
+    """Regression: a disc arc [3.08, 7.91] (past 2π) lost the bisector crossing at 7.37 = 1.08 + 2π."""
+    env = Environment(
+        [
+            (0, 0),
+            (1.17242076, 0),
+            (1.17242076, 0.58621038),
+            (0.58621038, 0.58621038),
+            (0.58621038, 1.17242076),
+            (0, 1.17242076),
+        ],
+        holes=[
+            [
+                (0.23448415, 0.41034727),
+                (0.41034727, 0.41034727),
+                (0.41034727, 0.23448415),
+                (0.23448415, 0.23448415),
+            ]
+        ],
+    )
+    x = np.array([[0.4172912906456786, 0.2274361434874267], [0.562126138292095, 0.33852356417335366]])
+    r = np.array([0.1145, 0.0918])
+    c = cells(env, x, r)
+    assert abs(sum(ci.area for ci in c) / env.area - coverage(env, x, r)) <= LEMMA5_TOL
+    assert abs(c[0].area - cell_by_overlay(env, 0, x, r).area) <= 1e-9 * env.area
+    # and many small-radius robots in the same room, as in study 1
+    rng = np.random.default_rng(12)
+    for _ in range(40):
+        x = random_points(env, 12, rng)
+        r = rng.uniform(0.05, 0.15, 12)
+        assert abs(sum(ci.area for ci in cells(env, x, r)) / env.area - coverage(env, x, r)) <= LEMMA5_TOL
