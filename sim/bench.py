@@ -1,4 +1,4 @@
-"""``python -m sim bench geometry|control|world``: medians of the hot paths, printed as a table.
+"""``python -m sim bench geometry|control|world|render``: medians of the hot paths, printed as a table.
 
 Timings are medians over repeats (the machines are noisy, so compare ratios
 within one run).  Nothing here is a test; the numbers go in the closing notes.
@@ -193,7 +193,7 @@ def _machine() -> str:
 def bench_main(argv=None) -> int:
     """Entry point of ``python -m sim bench``."""
     parser = argparse.ArgumentParser(prog="python -m sim bench", description=__doc__.splitlines()[0])
-    parser.add_argument("suite", choices=["geometry", "control", "world", "all"])
+    parser.add_argument("suite", choices=["geometry", "control", "world", "render", "all"])
     parser.add_argument("--repeats", type=int, default=20)
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
     args = parser.parse_args(argv)
@@ -204,6 +204,10 @@ def bench_main(argv=None) -> int:
             rows += bench_geometry(args.repeats)
         elif s == "control":
             rows += bench_control(max(3, args.repeats // 2))
+        elif s == "render":
+            from sim.render import benchmark as bench_render
+
+            rows.append(bench_render("study1", duration=10.0, repeats=2))
         else:
             rows += bench_world()
     if args.json:
