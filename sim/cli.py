@@ -174,7 +174,7 @@ def _build_parser() -> _Parser:
     x.add_argument("--seed", type=_nonneg_int, default=0)
 
     for name, what in (
-        ("bench", "benchmarks: geometry | control | world"),
+        ("bench", "benchmarks: geometry | control | world | render"),
         ("sweep", "parameter sweeps over a scenario"),
         ("reproduce", "reproduce the paper's studies"),
     ):
