@@ -12,13 +12,13 @@ the swarm, is a constant every robot is configured with.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
 
-from sim.coverage import Density, as_density, effective_radii
+from sim.coverage import Density, as_density, effective_radii, validate_robots
 from sim.environment import Environment
 from sim.visibility import Visibility, visibility
 
@@ -86,36 +86,6 @@ class Controller(Protocol):
     """A control law: ``u_i = controller(view)``."""
 
     def __call__(self, view: LocalView) -> np.ndarray: ...
-
-
-def validate_robots(env: Environment, positions, radii) -> tuple[np.ndarray, np.ndarray]:
-    """Check robot positions and radii; return them as float arrays.
-
-    Raises ``ValueError`` naming the robot for a NaN position, a position
-    outside A, or a radius that is not positive.
-
-    Examples
-    --------
-    >>> env = Environment([(0, 0), (1, 0), (1, 1), (0, 1)])
-    >>> validate_robots(env, [(0.5, 0.5)], [0.0])
-    Traceback (most recent call last):
-    ...
-    ValueError: robot 0: sensing radius must be positive, got 0.0
-    """
-    x = np.asarray(positions, dtype=float)
-    r = np.asarray(radii, dtype=float).reshape(-1)
-    if x.ndim != 2 or x.shape[1] != 2:
-        raise ValueError(f"positions must have shape (n, 2), got {x.shape}")
-    if len(r) != len(x):
-        raise ValueError(f"{len(x)} positions but {len(r)} radii")
-    for i, (p, ri) in enumerate(zip(x, r, strict=True)):
-        if not np.isfinite(p).all():
-            raise ValueError(f"robot {i}: position {p.tolist()} is not finite")
-        if not (ri > 0):
-            raise ValueError(f"robot {i}: sensing radius must be positive, got {ri}")
-        if not env.contains(p):
-            raise ValueError(f"robot {i}: position {p.tolist()} is outside the environment {env.name!r}")
-    return x, r
 
 
 def unlimited_radius(env: Environment) -> float:
@@ -201,6 +171,3 @@ def limit_speed(u: np.ndarray, gain: float, max_speed: float) -> np.ndarray:
     v = gain * np.asarray(u, dtype=float)
     n = math.hypot(*v)
     return v if n <= max_speed or n == 0 else v * (max_speed / n)
-
-
-Policy = Callable[[LocalView], np.ndarray]

@@ -196,11 +196,7 @@ class EuclideanPowerController:
     env: Environment | None = None
 
     def __post_init__(self):
-        _check_gains(type(self).__name__, self.gain, self.max_speed)
-        if self.env is not None and not isinstance(self.env, Environment):
-            raise TypeError(
-                f"{type(self).__name__}.env must be an Environment, got {type(self.env).__name__}"
-            )
+        _check_map_law(self)
 
     def gradient(self, view: LocalView) -> np.ndarray:
         """∂H_E/∂x_i = ∫_{∂Cell_i ∩ ∂B_i} φ n_o dq from robot i's local view (before projection, gain, limit)."""
@@ -232,6 +228,13 @@ def _check_gains(name: str, gain, max_speed) -> None:
         raise ValueError(f"{name}.gain must be a positive finite number, got {gain!r}")
     if not (max_speed > 0):
         raise ValueError(f"{name}.max_speed must be positive, got {max_speed!r}")
+
+
+def _check_map_law(ctrl) -> None:
+    """Parameter checks shared by the laws that carry a map of A (``env``)."""
+    _check_gains(type(ctrl).__name__, ctrl.gain, ctrl.max_speed)
+    if ctrl.env is not None and not isinstance(ctrl.env, Environment):
+        raise TypeError(f"{type(ctrl).__name__}.env must be an Environment, got {type(ctrl.env).__name__}")
 
 
 def _need_env(ctrl, view) -> Environment:

@@ -49,12 +49,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from controllers.base import LocalView, limit_speed
-from controllers.euclidean_power import _check_gains, _need_env
+from controllers.euclidean_power import _check_map_law, _need_env
 from controllers.partition import cells
 from controllers.visibility_power import project_at_boundary
+from sim.coverage import validate_robots
 from sim.environment import Environment
 from sim.geodesic import (
-    _check_robots,
     _effective,
     _gradient_from_arcs,
     _graph,
@@ -95,11 +95,7 @@ class GeodesicPowerController:
     env: Environment | None = None
 
     def __post_init__(self):
-        _check_gains(type(self).__name__, self.gain, self.max_speed)
-        if self.env is not None and not isinstance(self.env, Environment):
-            raise TypeError(
-                f"{type(self).__name__}.env must be an Environment, got {type(self.env).__name__}"
-            )
+        _check_map_law(self)
 
     def gradient(self, view: LocalView) -> np.ndarray:
         """∂H_g/∂x_i from robot i's local view, by (G) of ``sim.geodesic`` (H_g a fraction of A)."""
@@ -163,7 +159,7 @@ def benchmark_tessellation(env: Environment, positions, radii, repeats: int = 5)
     """
     if int(repeats) < 1:
         raise ValueError(f"repeats must be at least 1, got {repeats!r}")
-    x, r = _check_robots(env, positions, radii)
+    x, r = validate_robots(env, positions, radii)
     G = _graph(env)
     for k in range(len(G.points)):
         G.visibility(k)

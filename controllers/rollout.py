@@ -16,6 +16,7 @@ import numpy as np
 from controllers.base import local_views, validate_robots
 from sim.coverage import Density, coverage
 from sim.environment import Environment
+from sim.visibility import visibility
 
 __all__ = ["Rollout", "clip_step", "rollout"]
 
@@ -81,14 +82,11 @@ def rollout(
     steps: int,
     dt: float = 0.025,
     density: Density | None = None,
-    feature_fraction: float | None = None,
 ) -> Rollout:
     """Integrate eq. (1), x_i ← x_i + dt·u_i, each u_i from robot i's local view.
 
-    A step is stopped where it would cross ∂A, and shortened to at most
-    ``feature_fraction`` times the robot's distance to the nearest reflex
-    vertex (``None`` turns this off): the frontier term of eq. (28) grows like
-    1/‖p_r − x_i‖, so a fixed step overshoots around corners.
+    A step is stopped where it would cross ∂A.  Near reflex vertices the law
+    itself limits its speed (``max_turn_rate`` of the paper's controller).
 
     Examples
     --------
@@ -101,23 +99,16 @@ def rollout(
     if not (dt > 0 and math.isfinite(dt)):
         raise ValueError(f"dt must be positive, got {dt!r}")
     x, r = validate_robots(env, positions, radii)
+    # one visibility polygon per robot per step, shared by H and the local views
+    vis = [visibility(env, p) for p in x]
     xs = [x.copy()]
-    hs = [coverage(env, x, r, density)]
-    reflex = env.reflex_vertices
+    hs = [coverage(env, x, r, density, vis)]
     for _ in range(steps):
-        views = local_views(env, x, r, density)
+        views = local_views(env, x, r, density, visibilities=vis)
         u = np.array([controller(v) for v in views]).reshape(-1, 2)
         step = dt * u
-        if feature_fraction is not None and len(reflex):
-            # Near a reflex vertex at distance d the frontiers turn by ~|Δx|/d per step, so the
-            # step must shrink with d for x ← x + dt·u to follow the flow of Theorem 1.
-            d = np.min(
-                np.hypot(x[:, None, 0] - reflex[None, :, 0], x[:, None, 1] - reflex[None, :, 1]), axis=1
-            )
-            limit = feature_fraction * d
-            norm = np.hypot(step[:, 0], step[:, 1])
-            step *= np.minimum(1.0, limit / np.maximum(norm, 1e-300))[:, None]
         x = np.array([clip_step(env, xi, si) for xi, si in zip(x, step, strict=True)])
+        vis = [visibility(env, p) for p in x]
         xs.append(x.copy())
-        hs.append(coverage(env, x, r, density))
+        hs.append(coverage(env, x, r, density, vis))
     return Rollout(np.array(xs), np.array(hs), dt)

@@ -321,6 +321,28 @@ def _line_breaks_arc(ox, oy, r, t0, t1, nx, ny, c, out, n):
 
 
 @numba.njit(cache=True)
+def _emit(out_seg, out_lab, out_org, n_out, last_s, last_t, s, prev, nxt, P0, P1, Q0, Q1, label, origin):
+    """Append the sub-piece t ∈ [prev, nxt] of piece s (P→Q), merging it into the previous
+    output when that one is the adjacent sub-piece of the same piece with the same label.
+    Endpoints at t = 0 and t = 1 are copied, not recomputed, so input vertices stay exact.
+    Returns the updated (n_out, last_s, last_t)."""
+    x1 = Q0 if nxt == 1.0 else P0 + nxt * (Q0 - P0)
+    y1 = Q1 if nxt == 1.0 else P1 + nxt * (Q1 - P1)
+    if n_out > 0 and last_s == s and last_t == prev and out_lab[n_out - 1] == label:
+        out_seg[n_out - 1, 1, 0] = x1
+        out_seg[n_out - 1, 1, 1] = y1
+    elif n_out < out_seg.shape[0]:
+        out_seg[n_out, 0, 0] = P0 if prev == 0.0 else P0 + prev * (Q0 - P0)
+        out_seg[n_out, 0, 1] = P1 if prev == 0.0 else P1 + prev * (Q1 - P1)
+        out_seg[n_out, 1, 0] = x1
+        out_seg[n_out, 1, 1] = y1
+        out_lab[n_out] = label
+        out_org[n_out] = origin
+        n_out += 1
+    return n_out, s, nxt
+
+
+@numba.njit(cache=True)
 def _in_disc(qx, qy, j, cx, cy, cr, V, vstart):
     dx = qx - cx[j]
     dy = qy - cy[j]
@@ -387,21 +409,23 @@ def exposed_one(i, nbs, cx, cy, cr, V, L, vstart, eps):
                 my = P1 + tm * (Q1 - P1)
                 if not _covered_by(mx - nlx, my - nly, nbs, big, cx, cy, cr, V, vstart):
                     if not _covered_by(mx + nlx, my + nly, nbs, i, cx, cy, cr, V, vstart):
-                        x1 = Q0 if nxt == 1.0 else P0 + nxt * (Q0 - P0)
-                        y1 = Q1 if nxt == 1.0 else P1 + nxt * (Q1 - P1)
-                        if n_out > 0 and last_s == s and last_t == prev:
-                            out_seg[n_out - 1, 1, 0] = x1
-                            out_seg[n_out - 1, 1, 1] = y1
-                        elif n_out < out_seg.shape[0]:
-                            out_seg[n_out, 0, 0] = P0 if prev == 0.0 else P0 + prev * (Q0 - P0)
-                            out_seg[n_out, 0, 1] = P1 if prev == 0.0 else P1 + prev * (Q1 - P1)
-                            out_seg[n_out, 1, 0] = x1
-                            out_seg[n_out, 1, 1] = y1
-                            out_lab[n_out] = lab[s]
-                            out_org[n_out] = org[s]
-                            n_out += 1
-                        last_s = s
-                        last_t = nxt
+                        n_out, last_s, last_t = _emit(
+                            out_seg,
+                            out_lab,
+                            out_org,
+                            n_out,
+                            last_s,
+                            last_t,
+                            s,
+                            prev,
+                            nxt,
+                            P0,
+                            P1,
+                            Q0,
+                            Q1,
+                            lab[s],
+                            org[s],
+                        )
             prev = nxt
     out_arc = np.empty((2 * arcs.shape[0] + buf.shape[0] + 2, 2))
     n_arc = 0
@@ -616,21 +640,23 @@ def cell_one(i, nbs, mode, bx, by, bc, cx, cy, cr, V, L, vstart, eps, shared_bas
                     if not _in_cell(mx - nlx, my - nly, i, nbs, mode, bx, by, bc, cx, cy, cr, V, vstart):
                         w = _owner(mx - nlx, my - nly, nbs, cx, cy, cr, V, vstart)
                         lab_here = shared_base - w if w >= 0 else clab[s]
-                        x1 = Q0 if nxt == 1.0 else P0 + nxt * (Q0 - P0)
-                        y1 = Q1 if nxt == 1.0 else P1 + nxt * (Q1 - P1)
-                        if n_out > 0 and last_s == s and last_t == prev and out_lab[n_out - 1] == lab_here:
-                            out_seg[n_out - 1, 1, 0] = x1
-                            out_seg[n_out - 1, 1, 1] = y1
-                        elif n_out < out_seg.shape[0]:
-                            out_seg[n_out, 0, 0] = P0 if prev == 0.0 else P0 + prev * (Q0 - P0)
-                            out_seg[n_out, 0, 1] = P1 if prev == 0.0 else P1 + prev * (Q1 - P1)
-                            out_seg[n_out, 1, 0] = x1
-                            out_seg[n_out, 1, 1] = y1
-                            out_lab[n_out] = lab_here
-                            out_org[n_out] = corg[s]
-                            n_out += 1
-                        last_s = s
-                        last_t = nxt
+                        n_out, last_s, last_t = _emit(
+                            out_seg,
+                            out_lab,
+                            out_org,
+                            n_out,
+                            last_s,
+                            last_t,
+                            s,
+                            prev,
+                            nxt,
+                            P0,
+                            P1,
+                            Q0,
+                            Q1,
+                            lab_here,
+                            corg[s],
+                        )
             prev = nxt
     out_arc = np.empty((2 * arcs1.shape[0] + buf.shape[0] + 2, 2))
     n_arc = 0

@@ -43,6 +43,7 @@ __all__ = [
     "exposed_boundary",
     "gaussian_mixture",
     "max_coverage",
+    "validate_robots",
     "visibility_discs",
 ]
 
@@ -306,35 +307,45 @@ def exposed_boundary(packed: Packed, i: int, neighbours, scale: float = 1.0) -> 
     return Exposed(np.array([p.cx[i], p.cy[i]]), float(p.cr[i]), seg, lab, arcs, org - p.vstart[i])
 
 
-def _overlapping(positions, radii, i) -> np.ndarray:
-    d = np.hypot(*(positions - positions[i]).T)
-    mask = d < radii[i] + radii
-    mask[i] = False
-    return np.flatnonzero(mask)
-
-
 def effective_radii(env: Environment, radii) -> np.ndarray:
     """Radii with ``inf`` replaced by R_∞ = 2·diam(A), which exceeds diam(conv A) (study 5)."""
     r = np.asarray(radii, dtype=float)
     return np.where(np.isinf(r), 2.0 * env.diameter, r)
 
 
-def _check(env, positions, radii):
-    x = np.asarray(positions, dtype=float).reshape(-1, 2)
+def validate_robots(env: Environment, positions, radii) -> tuple[np.ndarray, np.ndarray]:
+    """Check robot positions and radii; return them as float arrays.
+
+    Raises ``ValueError`` naming the robot for a NaN position, a position
+    outside A, or a radius that is not positive.
+
+    Examples
+    --------
+    >>> env = Environment([(0, 0), (1, 0), (1, 1), (0, 1)])
+    >>> validate_robots(env, [(0.5, 0.5)], [0.0])
+    Traceback (most recent call last):
+    ...
+    ValueError: robot 0: sensing radius must be positive, got 0.0
+    """
+    x = np.asarray(positions, dtype=float)
     r = np.asarray(radii, dtype=float).reshape(-1)
+    if x.ndim != 2 or x.shape[1] != 2:
+        raise ValueError(f"positions must have shape (n, 2), got {x.shape}")
     if len(r) != len(x):
         raise ValueError(f"{len(x)} positions but {len(r)} radii")
-    for i in range(len(x)):
-        if not np.isfinite(x[i]).all():
-            raise ValueError(f"robot {i}: position {x[i].tolist()} is not finite")
-        if not r[i] > 0:
-            raise ValueError(f"robot {i}: sensing radius must be positive, got {r[i]}")
+    for i, (p, ri) in enumerate(zip(x, r, strict=True)):
+        if not np.isfinite(p).all():
+            raise ValueError(f"robot {i}: position {p.tolist()} is not finite")
+        if not (ri > 0):
+            raise ValueError(f"robot {i}: sensing radius must be positive, got {ri}")
+        if not env.contains(p):
+            raise ValueError(f"robot {i}: position {p.tolist()} is outside the environment {env.name!r}")
     return x, r
 
 
 def visibility_discs(env: Environment, positions, radii, visibilities=None) -> list[ArcRegion]:
     """C_i for every robot (unlimited radii become R_∞, which changes nothing inside A)."""
-    x, r = _check(env, positions, radii)
+    x, r = validate_robots(env, positions, radii)
     r = effective_radii(env, r)
     vis = visibilities or [_vis(env, p, i) for i, p in enumerate(x)]
     return [visibility_disc(env, p, ri, v) for p, ri, v in zip(x, r, vis, strict=True)]
@@ -359,7 +370,7 @@ def overlap_lists(positions, radii):
 
 
 def _prepare(env, positions, radii, visibilities=None):
-    x, r = _check(env, positions, radii)
+    x, r = validate_robots(env, positions, radii)
     r = effective_radii(env, r)
     vis = visibilities or [_vis(env, p, i) for i, p in enumerate(x)]
     return x, r, vis, pack(vis, r)
@@ -370,21 +381,6 @@ def exposed_all(env: Environment, positions, radii, visibilities=None) -> list[E
     x, r, _vis_list, packed = _prepare(env, positions, radii, visibilities)
     ptr, idx = overlap_lists(x, r)
     return [exposed_boundary(packed, i, idx[ptr[i] : ptr[i + 1]], env.diameter) for i in range(len(x))]
-
-
-def _green_uniform(ex: Exposed, o) -> float:
-    """½∮(x dy − y dx) over the exposed pieces, coordinates relative to o (twice-area / 2)."""
-    P = ex.segments[:, 0] - o
-    Q = ex.segments[:, 1] - o
-    total = float(np.sum(P[:, 0] * Q[:, 1] - P[:, 1] * Q[:, 0]))
-    if len(ex.arcs):
-        a, b = ex.center - o
-        r = ex.radius
-        t0, t1 = ex.arcs[:, 0], ex.arcs[:, 1]
-        total += float(
-            np.sum(r * a * (np.sin(t1) - np.sin(t0)) - r * b * (np.cos(t1) - np.cos(t0)) + r * r * (t1 - t0))
-        )
-    return 0.5 * total
 
 
 def coverage(env: Environment, positions, radii, density: Density | None = None, visibilities=None) -> float:

@@ -94,6 +94,7 @@ import numba
 import numpy as np
 import shapely
 
+from sim.coverage import validate_robots
 from sim.environment import Environment
 from sim.visibility import FRONTIER, Visibility, visibility
 
@@ -688,24 +689,6 @@ def geodesic_disc(env: Environment, point, radius: float) -> GeodesicDisc:
     return GeodesicDisc(env, x, r, tuple(_robot_sources(env, 0, x, r)))
 
 
-def _check_robots(env: Environment, positions, radii) -> tuple[np.ndarray, np.ndarray]:
-    """Positions/radii as arrays; ValueError naming the robot for NaN, outside A, or radius ≤ 0."""
-    x = np.asarray(positions, dtype=float)
-    r = np.asarray(radii, dtype=float).reshape(-1)
-    if x.ndim != 2 or x.shape[1] != 2:
-        raise ValueError(f"positions must have shape (n, 2), got {x.shape}")
-    if len(r) != len(x):
-        raise ValueError(f"{len(x)} positions but {len(r)} radii")
-    for i, (p, ri) in enumerate(zip(x, r, strict=True)):
-        if not np.isfinite(p).all():
-            raise ValueError(f"robot {i}: position {p.tolist()} is not finite")
-        if not (ri > 0):
-            raise ValueError(f"robot {i}: sensing radius must be positive, got {ri}")
-        if not env.contains(p):
-            raise ValueError(f"robot {i}: position {p.tolist()} is outside the environment {env.name!r}")
-    return x, r
-
-
 def _effective(env: Environment, r: np.ndarray) -> np.ndarray:
     # An unlimited sensor covers every point of the connected set A: any geodesic radius
     # above the longest shortest path does; 2·(perimeter of A) bounds every shortest path.
@@ -722,7 +705,7 @@ def geodesic_discs(env: Environment, positions, radii, visibilities=None) -> lis
     >>> [len(d.sources) for d in geodesic_discs(env, [(1.5, 0.5), (0.5, 0.5)], [1.0, 1.0])]
     [2, 1]
     """
-    x, r = _check_robots(env, positions, radii)
+    x, r = validate_robots(env, positions, radii)
     r = _effective(env, r)
     vis = visibilities if visibilities is not None else [None] * len(x)
     return [
@@ -1104,7 +1087,7 @@ def geodesic_cells(
     """
     import contourpy
 
-    x, r = _check_robots(env, positions, radii)
+    x, r = validate_robots(env, positions, radii)
     r = _effective(env, r)
     n = len(x)
     h = float(resolution) if resolution is not None else env.diameter / 200.0

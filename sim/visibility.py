@@ -41,6 +41,7 @@ import numba
 import numpy as np
 import shapely
 
+from sim import _kernels
 from sim.environment import Environment
 
 __all__ = [
@@ -55,12 +56,9 @@ __all__ = [
     "visibility_polygon",
 ]
 
-FRONTIER = -1
+FRONTIER = _kernels.FRONTIER
 """Edge label of a frontier piece (on ∂VP but not on ∂A)."""
-ARC = -2
-"""Edge label of a circular-arc piece (on the sensing circle)."""
-
-TWO_PI = 2.0 * math.pi
+TWO_PI = _kernels.TWO_PI
 
 
 # ---------------------------------------------------------------------------
@@ -909,8 +907,6 @@ def visibility_disc(env: Environment, point, radius, vis: Visibility | None = No
 
 def star_disc(vis: Visibility, radius: float) -> ArcRegion:
     """VP ∩ B(x, r) for the visibility polygon of x, using that VP is star-shaped about x."""
-    from sim import _kernels
-
     seg, lab, _org, arcs = _kernels.clip_ring_disc(
         vis.vertices, vis.labels, 0, len(vis.vertices), float(vis.point[0]), float(vis.point[1]), radius
     )

@@ -345,6 +345,7 @@ class World:
             self._sensor = RaySensor(m, env)
         rng = np.random.default_rng(config.seed)
         self._phase = rng.uniform(0.0, 2.0 * math.pi / config.rays, size=self.n)
+        self._vis_cache = None  # (positions, analytic VPs) of the last analytic sensing
         self.timing = _Timing()
         self._first_warning: dict = {}
         self.reset()
@@ -400,15 +401,24 @@ class World:
         """Every robot's visibility polygon, as the configured sensing gives it."""
         x = self.positions if positions is None else positions
         if self._sensor is None:
-            from sim.visibility import visibility
-
-            return [visibility(self.env, p) for p in x]
+            return self._analytic_visibility(x)
         import mujoco
 
         # site positions must follow the joints before the rays start from them
         mujoco.mj_kinematics(self.model, self.data)
         k = self.config.rays
         return [self._sensor.visibility(self.data, i, k, float(self._phase[i])) for i in range(self.n)]
+
+    def _analytic_visibility(self, x) -> list:
+        """Analytic VPs at x; a record and the next step see the same positions, so keep the last."""
+        from sim.visibility import visibility
+
+        cached = self._vis_cache
+        if cached is not None and np.array_equal(cached[0], x):
+            return cached[1]
+        vis = [visibility(self.env, p) for p in x]
+        self._vis_cache = (np.array(x, copy=True), vis)
+        return vis
 
     def _check_inside(self, x):
         for i, p in enumerate(x):
@@ -464,10 +474,9 @@ class World:
     def _record(self, x):
         from controllers.partition import cells
         from sim.coverage import coverage
-        from sim.visibility import visibility
 
         # scored with the true, analytic visibility whatever the robots sense
-        vis = [visibility(self.env, p) for p in x]
+        vis = self._analytic_visibility(x)
         h = coverage(self.env, x, self.radii, self.config.density, vis)
         cs = cells(self.env, x, self.radii, vis)
         return h, np.array([c.area for c in cs]), tuple(tuple(int(j) for j in c.neighbours) for c in cs)

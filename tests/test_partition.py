@@ -10,7 +10,7 @@ import shapely
 from catalogue import CASES
 from robots import random_configuration, random_points
 
-from controllers.partition import SHARED_BASE, cell, cell_by_overlay, cells
+from controllers.partition import cell, cell_by_overlay, cells
 from sim.coverage import coverage, effective_radii
 from sim.environment import Environment
 from sim.visibility import visibility_disc
@@ -120,7 +120,6 @@ def test_edge_labels():
     assert kinds == ["frontier", "wall", "wall", "wall", "wall"]
     (f,) = [e for e in c.edges if e.kind == "frontier"]
     assert f.reflex.tolist() == [1.0, 1.0]
-    assert SHARED_BASE < 0
 
 
 def test_two_unlimited_robots_split_along_their_bisector():
