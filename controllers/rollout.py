@@ -59,7 +59,12 @@ def clip_step(env: Environment, x, step) -> np.ndarray:
         # a robot already on ∂A that moves along it hits its own wall at t ≈ 0: allowed
         target = x + t * step
     if not env.contains(target):
-        # round-off put the point a hair outside: stay where we were
+        # Round-off put the end a hair outside A.  Staying put would freeze a robot that
+        # presses on a wall for good, so back off along the step first.
+        for shrink in (1 - 1e-12, 1 - 1e-9, 1 - 1e-6):
+            p = x + (min(t, 1.0) * shrink) * step
+            if env.contains(p):
+                return p
         return x.copy()
     return target
 
@@ -104,7 +109,7 @@ def rollout(
     xs = [x.copy()]
     hs = [coverage(env, x, r, density, vis)]
     for _ in range(steps):
-        views = local_views(env, x, r, density, visibilities=vis)
+        views = local_views(env, x, r, density, visibilities=vis, period=dt)
         u = np.array([controller(v) for v in views]).reshape(-1, 2)
         step = dt * u
         x = np.array([clip_step(env, xi, si) for xi, si in zip(x, step, strict=True)])

@@ -10,6 +10,7 @@ from robots import random_configuration
 from controllers.rollout import clip_step, rollout
 from controllers.visibility_power import VisibilityPowerController
 from sim.environment import Environment
+from sim.scenario import ASSETS
 
 STEPS_PER_CASE = 1000  # 10 catalogue environments: 10^4 steps in all
 # A gradient step dt·u changes H by dt·|∇H|² − O(dt²); the kinks of H (a frontier sweeping a
@@ -37,3 +38,17 @@ def test_clip_step_stops_on_the_wall():
     end = clip_step(env, (1.5, 0.5), (0.0, 2.0))
     assert end.tolist() == [1.5, 1.0]
     assert env.contains(end)
+
+
+def test_clip_step_on_a_wall_does_not_freeze_when_round_off_lands_outside():
+    # Found in a study-5 rollout: x + t·step, with t the wall hit, rounds to a point just below
+    # the wall y = 0, so clip_step used to return x for every later step and the robot froze
+    # there (H stuck at 0.523).  The move must now end inside A, on or next to the wall.
+    env = Environment.from_file(ASSETS / "environments" / "study5.json")
+    x = np.array([1.5752302183791351, 0.0030793255772456236])
+    step = np.array([0.011911396872322177, -0.009116941622607523])
+    end = clip_step(env, x, step)
+    assert env.contains(end)
+    assert not np.array_equal(end, x)
+    # it stops where the step meets y = 0 (t = 0.3378), to within the 1e-9 back-off of the step
+    assert abs(end[1]) < 1e-9 and abs(end[0] - (x[0] + 0.33775861519281186 * step[0])) < 1e-9
