@@ -257,7 +257,9 @@ class SweepSpec:
             if key == "seed":
                 plain["run.seed"] = value
             elif key == "environment":
-                scenario = _with_environment(scenario, value, self.base_dir, where)
+                # applied with the other overrides, so that positions meant for the new environment
+                # are checked against it and not against the base scenario's
+                plain["environment"] = _environment_path(value, self.base_dir, where)
             elif key == "robots.count":
                 plain.update(_count_overrides(scenario, value, merged, where))
             else:
@@ -318,8 +320,8 @@ def _plain(value):
     return jsonable(value)
 
 
-def _with_environment(scenario: Scenario, value, base_dir, where: str) -> Scenario:
-    """``scenario`` in another environment file (resolved against the spec's directory)."""
+def _environment_path(value, base_dir, where: str) -> str:
+    """The absolute path of an ``environment`` override (relative paths are resolved against the spec's directory)."""
     if not isinstance(value, str | os.PathLike):
         raise SweepError(f"{where}: key 'environment': must be a path string, got {value!r}")
     path = Path(value)
@@ -327,15 +329,7 @@ def _with_environment(scenario: Scenario, value, base_dir, where: str) -> Scenar
         if base_dir is None:
             raise SweepError(f"{where}: key 'environment': relative path {value!r} needs a spec file")
         path = Path(base_dir) / path
-    with tempfile.TemporaryDirectory() as tmp:
-        p = Path(tmp) / "scenario.toml"
-        p.write_text(scenario.to_toml(environment=str(path.resolve())))
-        try:
-            s = parse_scenario(p)
-        except ScenarioError as exc:
-            raise SweepError(f"{where}: key 'environment': {exc}") from None
-    # The temporary file is gone; the scenario keeps only its absolute environment path.
-    return s
+    return str(path.resolve())
 
 
 def _count_overrides(scenario: Scenario, value, merged: Mapping, where: str) -> dict:

@@ -166,6 +166,42 @@ def test_environment_count_variants_and_density_overrides(tmp_path):
     assert s.robots.n == 2 and s.video.enabled is False and s.run.duration == 0.1
 
 
+def test_environment_and_positions_overridden_together(tmp_path):
+    """Positions meant for the new environment are checked against it, not against the base one."""
+    # the base scenario's robots at (0.3, 0.3) etc. lie outside this square; the new ones inside
+    big = {"name": "big", "outer": [[0.6, 0.6], [2, 0.6], [2, 2], [0.6, 2]]}
+    (tmp_path / "big.json").write_text(json.dumps(big))
+    spec = load_spec(
+        write_case(
+            tmp_path,
+            """
+            scenario = "base.toml"
+            engine = "kinematic"
+            [set]
+            environment = "big.json"
+            "robots.positions" = [[0.9, 0.9], [1.5, 1.5], [1.2, 0.8]]
+            """,
+        )
+    )
+    (task,) = spec.tasks()
+    assert json.loads(task.environment_json)["name"] == "big"
+    assert spec.resolve({}).robots.positions[0] == (0.9, 0.9)
+    # and a position outside the new environment is still rejected, naming the robot
+    spec = load_spec(
+        write_case(
+            tmp_path,
+            """
+            scenario = "base.toml"
+            [set]
+            environment = "big.json"
+            "robots.positions" = [[2.5, 0.9], [1.5, 1.5], [1.2, 0.8]]
+            """,
+        )
+    )
+    with pytest.raises(SweepError, match=r"robots\.positions\[0\]"):
+        spec.tasks()
+
+
 @pytest.mark.parametrize(
     ("text", "message"),
     [
