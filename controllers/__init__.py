@@ -36,11 +36,11 @@ def make(kind: str, params: dict | None = None):
     Examples
     --------
     >>> make("visibility-power", {"gain": 2.0})
-    VisibilityPowerController(gain=2.0, max_speed=0.2, max_turn_rate=0.1, unlimited=False)
+    VisibilityPowerController(gain=2.0, max_speed=0.2, max_turn_rate=0.1, unlimited=False, line_search=False, max_halvings=8, slide=True)
     >>> make("visibility-power", {"gian": 2.0})
     Traceback (most recent call last):
     ...
-    ValueError: controller 'visibility-power': unknown parameter 'gian'; known: gain, max_speed, max_turn_rate, unlimited
+    ValueError: controller 'visibility-power': unknown parameter 'gian'; known: gain, max_speed, max_turn_rate, unlimited, line_search, max_halvings, slide, env
     """
     cls = controller_class(kind)
     params = dict(params or {})

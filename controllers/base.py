@@ -62,6 +62,12 @@ class LocalView:
         scalar every robot is configured with, not a map).
     density : Density or None
         φ; ``None`` is the uniform density.
+    period : float or None
+        The control period (s) over which u_i is held, x_i ← x_i + period·u_i
+        in the kinematic model; ``None`` when the caller did not say (a law that
+        needs it, such as the line search of
+        :class:`controllers.visibility_power.VisibilityPowerController`, then
+        refuses the view).
 
     Whether x_i lies on ∂A, and the tangent there (eqs. 30-31), is read from
     the robot's own visibility polygon: a robot on ∂A is a vertex of VP_i,
@@ -80,6 +86,7 @@ class LocalView:
     r_inf: float
     area: float
     density: Density | None = None
+    period: float | None = None
 
 
 class Controller(Protocol):
@@ -109,23 +116,36 @@ def local_view(
     i: int,
     density: Density | None = None,
     visibilities: Sequence[Visibility] | None = None,
+    period: float | None = None,
 ) -> LocalView:
     """Robot i's local view, built from the global state by the world (never by a controller).
+
+    ``period`` is the control period over which the world holds u_i (``None``: not given).
 
     Examples
     --------
     >>> env = Environment([(0, 0), (4, 0), (4, 4), (0, 4)])
-    >>> view = local_view(env, [(1, 1), (1.5, 1), (3.5, 3.5)], [0.2, 0.3, 0.3], 0)
-    >>> view.neighbour_ids  # robot 2 is beyond r_0 + R_max = 0.5
-    (1,)
+    >>> view = local_view(env, [(1, 1), (1.5, 1), (3.5, 3.5)], [0.2, 0.3, 0.3], 0, period=0.05)
+    >>> view.neighbour_ids, view.period  # robot 2 is beyond r_0 + R_max = 0.5
+    ((1,), 0.05)
     """
     x = np.asarray(positions, dtype=float)
     r = effective_radii(env, radii)
     d = np.hypot(*(x - x[i]).T)
-    return _view(env, x, r, i, d, density, visibilities)
+    return _view(env, x, r, i, d, density, visibilities, _check_period(period))
 
 
-def _view(env, x, r, i, d, density, visibilities) -> LocalView:
+def _check_period(period) -> float | None:
+    if period is None:
+        return None
+    if isinstance(period, bool) or not isinstance(period, (int, float, np.floating, np.integer)):
+        raise ValueError(f"local view: period must be a number of seconds or None, got {period!r}")
+    if not (period > 0 and math.isfinite(period)):
+        raise ValueError(f"local view: period must be a positive finite number of seconds, got {period!r}")
+    return float(period)
+
+
+def _view(env, x, r, i, d, density, visibilities, period=None) -> LocalView:
     r_max = float(r.max())
     mask = d <= r[i] + r_max
     mask[i] = False
@@ -147,17 +167,19 @@ def _view(env, x, r, i, d, density, visibilities) -> LocalView:
         r_inf=unlimited_radius(env),
         area=env.area,
         density=density,
+        period=period,
     )
 
 
-def local_views(env, positions, radii, density=None, visibilities=None) -> list[LocalView]:
-    """All n local views, sharing one visibility computation per robot."""
+def local_views(env, positions, radii, density=None, visibilities=None, period=None) -> list[LocalView]:
+    """All n local views, sharing one visibility computation per robot (``period`` as in :func:`local_view`)."""
+    period = _check_period(period)
     x, r = validate_robots(env, positions, radii)
     r = effective_radii(env, r)
     density = as_density(env, density)
     vis = visibilities if visibilities is not None else [visibility(env, p) for p in x]
     d = np.hypot(x[:, None, 0] - x[None, :, 0], x[:, None, 1] - x[None, :, 1])
-    return [_view(env, x, r, i, d[i], density, vis) for i in range(len(x))]
+    return [_view(env, x, r, i, d[i], density, vis, period) for i in range(len(x))]
 
 
 def limit_speed(u: np.ndarray, gain: float, max_speed: float) -> np.ndarray:

@@ -21,20 +21,51 @@ pieces are labelled wall or frontier by its own sensing, and the visibility
 polygons broadcast by the robots inside B_c^i.  On ∂A the projection of eqs.
 (30-31) needs the tangent of ∂A at x_i, read from the two wall pieces of VP_i
 that meet at x_i.  |A| enters only as the constant of the uniform density.
+
+Sampled steps and the line search
+---------------------------------
+Theorem 1 holds for the continuous flow.  A world that holds u_i for a control
+period τ can step over a kink of H (a frontier of VP_i sweeping a wall as x_i
+crosses the extension of a wall edge through a reflex vertex) and lose coverage.
+With ``line_search=True`` robot i checks its own step before taking it: with its
+neighbours held where they are, it compares its local objective (the coverage of
+{i} ∪ the neighbours whose discs can meet C_i before or after the step, exact
+arcs) at the end of the step x_i → x_i + τ·u_i (stopped on ∂A as
+:func:`controllers.rollout.clip_step` stops it) with its value now, and halves
+the step until the objective does not fall.  This needs the map, for
+VP(x_i + τ·u_i), and τ, from :attr:`controllers.base.LocalView.period`.
+A robot that has converged onto a kink (every step along u_i, however short,
+crosses it into falling H) would stop there for good; with ``slide=True`` it
+then moves along the kink instead, as the continuous flow does (the part of
+∂H/∂x_i normal to the jump of the gradient across the kink), under the same
+check.
+
+Assumptions of the check: (i) the neighbours stay put during the period; they
+move simultaneously, so H can still fall a little; (ii) every disc that C_i can
+meet after the step belongs to a robot of B_c^i.  A robot j outside B_c^i is
+farther than r_i + R_max, so its disc can meet the new C_i only if the step
+τ·|u_i| exceeds R_max − r_j: (ii) always holds for unlimited sensors, but not for
+a robot j of the largest radius whose disc is (nearly) tangent to C_i, which is
+exactly on the edge of B_c^i; the check then misses a lens of width at most
+τ·|u_i|.  (iii) The old position is scored with the VP_i the robot senses and
+the candidate with the map's, so with ray-cast sensing the comparison carries
+the sensing error.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from controllers.base import LocalView, limit_speed, local_views
+from controllers.rollout import clip_step
 from sim import _kernels
-from sim.coverage import Density, Exposed, exposed_boundary, pack
+from sim.coverage import Density, Exposed, coverage, exposed_boundary, overlap_lists, pack
 from sim.environment import Environment
-from sim.visibility import FRONTIER
+from sim.visibility import FRONTIER, visibility
 
 __all__ = [
     "VisibilityPowerController",
@@ -42,6 +73,7 @@ __all__ = [
     "frontier_term",
     "gradient",
     "local_gradient",
+    "local_step_gain",
     "project_at_boundary",
 ]
 
@@ -216,6 +248,80 @@ def project_at_boundary(view: LocalView, u: np.ndarray) -> np.ndarray:
     return best
 
 
+def _step_members(view: LocalView, reach: float, unlimited: bool):
+    """Robot i and the neighbours whose discs can meet C_i within ``reach`` of x_i, in index order.
+
+    Returns (positions, radii, visibilities, me): ``me`` is robot i's place in the lists.
+    """
+    r_i = view.r_inf if unlimited else view.radius
+    n = len(view.neighbour_ids)
+    radii = np.full(n, view.r_inf) if unlimited else np.asarray(view.neighbour_radii, float)
+    near = []
+    if n:
+        d = np.hypot(*(view.neighbour_positions - view.position).T)
+        # the disc of j meets B(x_i, r_i) or B(x_i + step, r_i) only if d_ij < r_i + r_j + |step|
+        near = np.flatnonzero(d < r_i + radii + reach).tolist()
+    pos, rads, vis = [], [], []
+    me = -1
+    for k in near:
+        if me < 0 and view.neighbour_ids[k] > view.index:
+            me = len(pos)
+            pos.append(view.position)
+            rads.append(r_i)
+            vis.append(view.visibility)
+        pos.append(view.neighbour_positions[k])
+        rads.append(float(radii[k]))
+        vis.append(view.neighbour_visibility[k])
+    if me < 0:
+        me = len(pos)
+        pos.append(view.position)
+        rads.append(r_i)
+        vis.append(view.visibility)
+    return np.array(pos, float).reshape(-1, 2), np.array(rads, float), vis, me
+
+
+def _union(env: Environment, pos, rads, vis, density, origin) -> float:
+    """H of the robots given (eq. 2), exact arcs; for uniform φ, Green's theorem about ``origin``."""
+    if density is not None:
+        return coverage(env, pos, rads, density, vis)
+    p = pack(vis, rads)
+    ptr, idx = overlap_lists(pos, rads)
+    area = _kernels.uniform_union_area(
+        ptr, idx, p.cx, p.cy, p.cr, p.V, p.L, p.vstart, 1e-9 * env.diameter, origin[0], origin[1]
+    )
+    return area / env.area
+
+
+def local_step_gain(env: Environment, view: LocalView, target, unlimited: bool = False) -> float:
+    """ΔH_i: the change of H when robot i alone moves to ``target`` and its neighbours stay put.
+
+    ΔH_i = H({i} ∪ N_i) at ``target`` − H({i} ∪ N_i) now, with N_i the robots of
+    B_c^i (eq. 12) whose discs can meet C_i at either position; it equals
+    |C_i(new) \\ ∪_j C_j| − |C_i(old) \\ ∪_j C_j| (φ-weighted), since the union of
+    the others does not change.  Exact: circles enter as arcs (Green's theorem).
+    ``target`` must lie in A; its visibility polygon is computed from the map.
+
+    Examples
+    --------
+    >>> from controllers.base import local_view
+    >>> env = Environment([(0, 0), (8, 0), (8, 4), (0, 4)])
+    >>> view = local_view(env, [(2.5, 2.0), (3.5, 2.0)], [1.0, 1.0], 0)
+    >>> lens = 2 * math.acos(0.5) - math.sqrt(0.75)  # the overlap of two unit discs 1 apart
+    >>> gain = local_step_gain(env, view, (1.5, 2.0))  # moving 1 away frees the lens
+    >>> abs(gain * env.area - lens) < 1e-12
+    True
+    """
+    target = np.asarray(env.check_inside(target, f"robot {view.index}: step target"), float)
+    reach = float(np.hypot(*(target - view.position)))
+    pos, rads, vis, me = _step_members(view, reach, unlimited)
+    old = _union(env, pos, rads, vis, view.density, view.position)
+    pos[me] = target
+    vis = list(vis)
+    vis[me] = visibility(env, target)
+    new = _union(env, pos, rads, vis, view.density, view.position)
+    return new - old
+
+
 @dataclass(frozen=True)
 class VisibilityPowerController:
     """The paper's law u_i (eq. 17): gradient ascent on H, projected on ∂A (eqs. 30-31).
@@ -237,6 +343,23 @@ class VisibilityPowerController:
         round the vertex.  Scaling u by a positive factor keeps dH/dt ≥ 0 (eq. 32).
     unlimited : bool
         Treat every sensor as unlimited: eq. (34), the Lu et al. (2011) case.
+    line_search : bool
+        Check the sampled step before taking it (see the module notes): if
+        robot i's exact local objective :func:`local_step_gain` falls over the
+        step x_i → x_i + period·u_i (neighbours held fixed), halve u_i, up to
+        ``max_halvings`` times, then return 0.  Needs ``env`` and the view's
+        ``period``.  Off by default, and then u_i is exactly the plain law's.
+    max_halvings : int
+        The most halvings of the line search (the shortest step tried is
+        period·|u_i| / 2**max_halvings).
+    slide : bool
+        When even the shortest step along u_i lowers H_i, robot i sits on a
+        kink of H; then try, with the same halvings, the part of ∂H/∂x_i
+        tangent to the kink (normal to the jump of the gradient across it),
+        which is how the continuous flow slides along a kink, before giving up.
+    env : Environment or None
+        The map of A; used only by the line search, to compute the visibility
+        polygon at the end of a candidate step and to stop that step on ∂A.
 
     Examples
     --------
@@ -247,12 +370,23 @@ class VisibilityPowerController:
     >>> u0 = law(views[0])
     >>> bool(u0[0] > 0), bool(abs(u0[1]) < 1e-12)  # pushed away from the wall x = 0
     (True, True)
+
+    With the line search the map and the control period are needed:
+
+    >>> checked = VisibilityPowerController(gain=1.0, max_speed=1.0, line_search=True, env=env)
+    >>> views = local_views(env, [(0.3, 1.0), (1.7, 1.0)], [0.5, 0.5], period=0.05)
+    >>> bool(np.array_equal(checked(views[0]), law(views[0])))  # far from any kink: no halving
+    True
     """
 
     gain: float = 1.0
     max_speed: float = 0.2
     max_turn_rate: float = 0.1
     unlimited: bool = False
+    line_search: bool = False
+    max_halvings: int = 8
+    slide: bool = True
+    env: Environment | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self):
         if not (self.gain > 0 and math.isfinite(self.gain)):
@@ -261,14 +395,105 @@ class VisibilityPowerController:
             raise ValueError(f"max_speed must be positive, got {self.max_speed!r}")
         if not self.max_turn_rate > 0:
             raise ValueError(f"max_turn_rate must be positive, got {self.max_turn_rate!r}")
+        if not isinstance(self.line_search, bool):
+            raise ValueError(f"line_search must be true or false, got {self.line_search!r}")
+        if not isinstance(self.slide, bool):
+            raise ValueError(f"slide must be true or false, got {self.slide!r}")
+        if isinstance(self.max_halvings, bool) or not isinstance(self.max_halvings, int):
+            raise ValueError(f"max_halvings must be a whole number, got {self.max_halvings!r}")
+        if not 0 <= self.max_halvings <= 60:
+            # 2**-60 of a step is below the round-off of any position
+            raise ValueError(f"max_halvings must be between 0 and 60, got {self.max_halvings!r}")
+        if self.env is not None and not isinstance(self.env, Environment):
+            raise ValueError(
+                f"env must be a sim.environment.Environment or None, got {type(self.env).__name__}"
+            )
 
     def __call__(self, view: LocalView) -> np.ndarray:
+        g, reach = self._gradient(view)
+        u = self._command(view, g, reach)
+        if not self.line_search:
+            return u
+        return self._checked(view, g, reach, u)
+
+    def _gradient(self, view: LocalView):
+        """(∂H/∂x_i, distance to the nearest reflex vertex robot i sees)."""
         if view.density is None:
-            g, reach = _uniform_gradient_and_reach(view, self.unlimited)
-        else:
-            g, reach = local_gradient(view, self.unlimited), _reflex_distance(view)
+            return _uniform_gradient_and_reach(view, self.unlimited)
+        return local_gradient(view, self.unlimited), _reflex_distance(view)
+
+    def _command(self, view: LocalView, g: np.ndarray, reach: float) -> np.ndarray:
+        """The direction g projected on ∂A (eqs. 30-31), scaled by the gain, then speed-limited."""
         u = project_at_boundary(view, g)
         return limit_speed(u, self.gain, min(self.max_speed, self.max_turn_rate * reach))
+
+    def _checked(self, view: LocalView, g: np.ndarray, reach: float, u: np.ndarray) -> np.ndarray:
+        """The line search: u, a shortened u, the slide along a kink, or 0 (module notes)."""
+        env = self.env
+        if env is None:
+            raise ValueError(
+                f"robot {view.index}: VisibilityPowerController(line_search=True) has no map: pass env=..."
+            )
+        if view.period is None:
+            raise ValueError(
+                f"robot {view.index}: VisibilityPowerController(line_search=True) needs the control period, "
+                "but the local view has period=None (build it with local_view(..., period=dt))"
+            )
+        if view.area != env.area:
+            raise ValueError(
+                f"robot {view.index}: the line search's map {env.name!r} has area {env.area!r}, "
+                f"but the local view says |A| = {view.area!r}: the view is of another environment"
+            )
+        if not np.any(u):
+            return u
+        found, last = self._backtrack(view, u)
+        if found is not None:
+            return found
+        if not self.slide or last is None:
+            return np.zeros(2)
+        # Every step along u, down to the shortest, crossed a kink of H beyond which H falls.
+        # H is continuous, so across the kink only the normal part of its gradient jumps: the
+        # jump g' - g, with g' the gradient at the shortest rejected step, is normal to the kink,
+        # and the part of g tangent to the kink is the direction in which the continuous flow
+        # slides along it (H rising at rate g·d > 0).
+        target, vis = last
+        g_far, _ = self._gradient(dataclasses.replace(view, position=target, visibility=vis))
+        jump = g_far - g
+        size = math.hypot(*jump)
+        if not size > 1e-12 * max(math.hypot(*g), math.hypot(*g_far)):
+            return np.zeros(2)
+        n = jump / size
+        u = self._command(view, g - (g @ n) * n, reach)
+        if not np.any(u):
+            return u
+        found, _ = self._backtrack(view, u)
+        return np.zeros(2) if found is None else found
+
+    def _backtrack(self, view: LocalView, u: np.ndarray):
+        """(u / 2**k for the least k ≤ max_halvings whose step does not lower H_i, or None; last try).
+
+        ``last`` is (target, its visibility) of the shortest step tried that moved, or None.
+        """
+        env = self.env
+        x = view.position
+        step = view.period * u
+        pos, rads, vis, me = _step_members(view, float(np.hypot(*step)), self.unlimited)
+        old = _union(env, pos, rads, vis, view.density, x)
+        vis = list(vis)
+        scale = 1.0
+        last = None
+        for _ in range(self.max_halvings + 1):
+            # the end of the move as the kinematic world makes it: stopped where it meets ∂A
+            target = clip_step(env, x, scale * step)
+            if np.any(target != x):
+                pos[me] = target
+                vis[me] = visibility(env, target)
+                if _union(env, pos, rads, vis, view.density, x) >= old:
+                    return (u if scale == 1.0 else scale * u), None
+                last = (target, vis[me])
+            # else round-off put x + step outside A and clip_step refused to move: try a shorter step
+            scale *= 0.5
+        return None, last
 
 
 def gradient(env: Environment, positions, radii, density: Density | None = None) -> np.ndarray:

@@ -154,8 +154,9 @@ class ControllerSpec:
     def make(self, env: Environment | None = None):
         """Build the controller: ``controllers.make(kind, all_params())``.
 
-        Laws that are given the map of A (the baselines' ``env`` parameter)
-        receive ``env``; the visibility-based law never sees it.
+        Laws that have an ``env`` parameter (the map of A) receive ``env``: the
+        baselines need it; the visibility-based law uses it only for its opt-in
+        line search (``line_search = true``).
 
         Examples
         --------

@@ -443,7 +443,7 @@ class World:
         u = np.empty((self.n, 2))
         density = self.config.density
         for i in range(self.n):
-            view = local_view(self.env, x, self.radii, i, density, vis)
+            view = local_view(self.env, x, self.radii, i, density, vis, period=self.config.ctrl_dt)
             ui = np.asarray(self.controller(view), dtype=float)
             if ui.shape != (2,) or not np.isfinite(ui).all():
                 raise WorldError(
