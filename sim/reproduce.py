@@ -7,14 +7,17 @@
   paper draws its environments but gives no coordinates; each file says what it assumed);
 * the Fig. 19 sweep ``assets/sweeps/fig19.toml`` (study-3 radii × k);
 * Table 1 ``assets/sweeps/table1.toml`` (study 3 plus r = 0.5 nodes, N = 12, 14, 18), and in the
-  full mode two other placements of the added nodes, to show how much Table 1 depends on them.
+  full mode two other placements of the added nodes, to show how much Table 1 depends on them;
+* in the full mode, the study-1 upper-bound probe ``assets/sweeps/study1-bound.toml`` (the study-1
+  nodes in a convex domain of area 1), reported next to the study-1 claim.
 
 It writes ``OUT/report.md`` and ``OUT/report.json`` with one table, every claim of Section 4 next
 to our number and whether it is met, and the figures (``OUT/figures``, from :mod:`sim.plots`).
 
 Quick mode (what CI runs, at most 90 s on two cores) is the same pipeline, coarser: every run at
 ctrl_dt = 0.1 s and at most 20 s simulated (25 s for studies 4 and 5), Fig. 19 at k = 0.5, 0.75,
-1.0, 1.25, 1.5 only, H recorded every second control step, and no placement-sensitivity runs.
+1.0, 1.25, 1.5 only, H recorded every second control step, and no placement-sensitivity or
+probe runs.
 Its numbers are those of shorter runs and can differ from the full mode's; the report says which
 mode made it.
 """
@@ -50,8 +53,8 @@ QUICK_K = [0.5, 0.75, 1.0, 1.25, 1.5]
 QUICK = {"ctrl_dt": 0.1, "duration": 20.0, "duration_long": 25.0, "record_every": 2}
 """Quick-mode settings (see the module docstring)."""
 
-STUDY1_RIGHT_PART_X = 0.90
-"""x beyond which lies the right part of the study-1 environment (past the second partition wall)."""
+STUDY1_RIGHT_PART_X = 1.202
+"""x beyond which lies the right part of the study-1 environment (its three dead-end corridors)."""
 
 STUDY4_UPPER_RIGHT = (2.6, 1.85)
 """The upper-right room of the study-4 environment: x ≥ 2.6, y ≥ 1.85 (see its description)."""
@@ -136,23 +139,27 @@ def _table1_tasks(quick: bool) -> list[RunTask]:
 
 
 def _placement_tasks() -> list[RunTask]:
-    """Table 1 with two other placements of the added nodes (full mode only; a sensitivity check)."""
+    """Table 1 with two other placements of the added nodes (full mode only; a sensitivity check).
+
+    ``later Halton``: the m added nodes take the Halton points after the eight that Table 1 uses;
+    ``uniform``: m points drawn uniformly in A (numpy ``default_rng(N)``), at least 0.05 from ∂A.
+    """
+    from sim.deploy import halton_points
+
     spec = load_spec(ASSETS / "sweeps" / "table1.toml")
     base = spec.scenario
+    env = base.env
     x = [list(p) for p in base.robots.positions]
     r = list(base.robots.radii)
-    # A: the added nodes continue the initial corner cluster (3 x 3 grid, spacing 0.3);
-    # B: evenly spaced along a path through the whole U, from the top of the left arm to the right arm.
-    grid = [(1.2, 0.3), (1.2, 0.6), (1.2, 0.9), (0.3, 1.2), (0.6, 1.2), (0.9, 1.2), (1.2, 1.2), (1.5, 0.3)]
-    path = np.array([(0.8, 2.2), (0.8, 1.3), (1.75, 0.5), (2.8, 0.5), (2.8, 1.75), (3.7, 2.2)])
     variants = []
     for n in (12, 14, 18):
         m = n - 10
-        for label, extra in (("cluster", grid[:m]), ("whole-U", _along(path, m))):
+        later = halton_points(env, m, margin=0.05, skip=9 + 8)
+        for label, extra in (("later Halton", later), ("uniform", _uniform_points(env, m, n, 0.05))):
             variants.append(
                 {
                     "label": f"{label} N = {n}",
-                    "robots.positions": x + [list(p) for p in extra],
+                    "robots.positions": x + [[round(float(c), 4) for c in p] for p in extra],
                     "robots.radii": r + [0.5] * m,
                 }
             )
@@ -160,18 +167,16 @@ def _placement_tasks() -> list[RunTask]:
     return parse_spec({**data, "variants": variants}, scenario=base).tasks()
 
 
-def _along(path: np.ndarray, m: int) -> list[tuple[float, float]]:
-    """m points evenly spaced along the polyline ``path``, at arc-length fractions (j + 0.5) / m."""
-    seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
-    cum = np.r_[0.0, np.cumsum(seg)]
+def _uniform_points(env, m: int, seed: int, margin: float) -> np.ndarray:
+    """m points uniform in A at least ``margin`` from ∂A (rejection sampling in the bounding box)."""
+    rng = np.random.default_rng(seed)
+    x0, y0, x1, y1 = env.bounds
     pts = []
-    for j in range(m):
-        s = (j + 0.5) / m * cum[-1]
-        k = min(int(np.searchsorted(cum, s, side="right")) - 1, len(seg) - 1)
-        t = (s - cum[k]) / seg[k]
-        p = path[k] + t * (path[k + 1] - path[k])
-        pts.append((round(float(p[0]), 4), round(float(p[1]), 4)))
-    return pts
+    while len(pts) < m:
+        p = (float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1)))
+        if env.contains(p) and env.boundary_distance(p) >= margin:
+            pts.append(p)
+    return np.array(pts)
 
 
 # -- analysis ---------------------------------------------------------------------------------------
@@ -192,6 +197,11 @@ def _min_step(cov) -> float:
     return float(np.min(np.diff(cov))) if len(cov) > 1 else 0.0
 
 
+def _path_length(xy) -> float:
+    """Length of the polyline of one robot's recorded positions, (T, 2)."""
+    return float(np.sum(np.linalg.norm(np.diff(np.asarray(xy), axis=0), axis=1)))
+
+
 def _pct(v: float) -> str:
     return f"{100 * v:.1f} %"
 
@@ -208,6 +218,22 @@ def _clipped(env, x, r) -> list[dict]:
                 {"robot": i, "position": [round(float(c), 4) for c in p], "used": round(float(used), 4)}
             )
     return out
+
+
+def _bound_detail(out: Path, bound, report: dict) -> str:
+    """The study-1 upper-bound probe (full mode): the same nodes in a convex domain of area 1."""
+    if not bound:
+        return "upper-bound probe (assets/sweeps/study1-bound.toml) runs in full mode only"
+    ratios = []
+    for t in bound:
+        _, rec, _ = _load(out, t)
+        ratios.append(float(rec.coverage[-1] / rec.max_coverage))
+    report["study1_bound"] = {"ratios": ratios, "key": [t.key for t in bound]}
+    return (
+        f"upper-bound probe: the same 30 nodes in a convex regular 16-gon of area 1 (walls cut their "
+        f"discs less than in any corridor layout) end at {', '.join(_pct(r) for r in ratios)} of C_max "
+        f"from {len(ratios)} Halton starts (best {_pct(max(ratios))})"
+    )
 
 
 def _study_summary(env, rec, metrics) -> dict:
@@ -236,7 +262,7 @@ def _timing(fn, repeat: int) -> float:
     return float(np.median(ts))
 
 
-def _analyse(out: Path, studies, fig19, table1, placements, quick: bool, figures: Path) -> dict:
+def _analyse(out: Path, studies, fig19, table1, placements, quick: bool, figures: Path, bound=()) -> dict:
     from controllers.partition import cells
     from sim import plots
     from sim.coverage import coverage
@@ -261,6 +287,7 @@ def _analyse(out: Path, studies, fig19, table1, placements, quick: bool, figures
             f"{_pct(s1['ratio'])} of C_max = {s1['max_coverage']:.3f}",
             s1["ratio"] >= PAPER["study1_ratio"],
             s1["ratio"],
+            _bound_detail(out, bound, report),
         )
     )
     # Study 2 (Figs. 10, 11): below C_max, H non-decreasing, nodes blocked in the right part.
@@ -326,16 +353,20 @@ def _analyse(out: Path, studies, fig19, table1, placements, quick: bool, figures
     # Study 3 (Figs. 12-14): the idle node; geodesic law vs ours; tessellation times.
     env3, rec3 = recs["study3"]
     envg, recg = recs["study3-geodesic"]
+    # "In both cases, a node remains idle throughout the simulation": ours and the geodesic law's run
     idle = int(np.argmin(rec3.radii))
-    travel = float(np.sum(np.linalg.norm(np.diff(rec3.positions[:, idle], axis=0), axis=1)))
+    travel = _path_length(rec3.positions[:, idle])
+    travel_g = _path_length(recg.positions[:, idle])
     claims.append(
         Claim(
             "study3-idle",
-            "Study 3: the node with the smallest range stays idle throughout",
-            "idle",
-            f"r = {rec3.radii[idle]:g} node travelled {travel:.3f}",
-            travel < 1e-6,
-            travel,
+            "Study 3: the node with the smallest range stays idle throughout, under both laws",
+            "idle in both runs",
+            f"r = {rec3.radii[idle]:g} node travelled {travel:.3f} (ours), {travel_g:.3f} (geodesic law)",
+            # 1e-6: a node whose cell is empty gets u = 0 exactly; 1e-6 only absorbs the physics'
+            # settling of a robot standing still
+            max(travel, travel_g) < 1e-6,
+            max(travel, travel_g),
         )
     )
     step = max(1, len(recg.times) // 60)
@@ -465,18 +496,34 @@ def _analyse(out: Path, studies, fig19, table1, placements, quick: bool, figures
         for j in range(len(rows) - 1)
         if hk[j + 1] < hk[j]
     ]
+    # "increases monotonically with respect to the robots' sensing radii until it reaches a maximum
+    # limit": checked strictly up to the first k at which H reaches C_max = 1 at the paper's
+    # precision (FULL_PERCENT); from there on fig19-meets requires H to stay at that limit.
+    k_reach = next(
+        (r["k"] for r in rows if r["max_coverage"] >= 1.0 and r["final_coverage"] >= FULL_PERCENT), None
+    )
+    rising = [d for d in drops if k_reach is None or d[1] <= k_reach]
+    after = [d for d in drops if d not in rising]
+
+    def _drops_text(ds):
+        worst = max(ds, key=lambda d: d[2])
+        return f"{len(ds)} decrease{'s' if len(ds) > 1 else ''}, largest {worst[2]:.4f} (k = {worst[0]:g} -> {worst[1]:g})"
+
+    reach_text = (
+        f"up to k = {k_reach:g}, where H reaches C_max"
+        if k_reach is not None
+        else "over every k (H never reaches C_max)"
+    )
     claims.append(
         Claim(
             "fig19-monotone",
-            "Fig. 19: achieved H is non-decreasing in k",
-            "monotone in k",
-            "non-decreasing"
-            if not drops
-            else f"{len(drops)} decreases, largest {max(d[2] for d in drops):.4f} "
-            f"(k = {max(drops, key=lambda d: d[2])[0]:g} -> {max(drops, key=lambda d: d[2])[1]:g})",
-            not drops,
-            float(max((d[2] for d in drops), default=0.0)),
-            "; ".join(f"k {a:g} -> {b:g}: -{d:.4f}" for a, b, d in drops),
+            "Fig. 19: achieved H increases monotonically in k until it reaches the maximum limit",
+            "monotone in k up to C_max",
+            (f"non-decreasing {reach_text}" if not rising else f"{_drops_text(rising)} {reach_text}")
+            + (f"; after it: {_drops_text(after)}" if after else "; non-decreasing after it too"),
+            not rising,
+            float(max((d[2] for d in rising), default=0.0)),
+            "; ".join(f"k {a:g} -> {b:g}: -{d:.4f}" for a, b, d in drops) or "no decrease at any k",
         )
     )
     full = [r["k"] for r in rows if r["max_coverage"] >= 1.0]
@@ -640,10 +687,12 @@ def reproduce(
     fig19 = _fig19_tasks(quick)
     table1 = _table1_tasks(quick)
     placements = [] if quick else _placement_tasks()
+    bound = [] if quick else load_spec(ASSETS / "sweeps" / "study1-bound.toml").tasks()
     # The 30-robot studies first: the longest runs start early and the pool ends evenly.
     order = [
         studies["study1"],
         studies["study2"],
+        *bound,
         *(studies[n] for n in STUDIES[2:]),
         *table1,
         *fig19,
@@ -651,7 +700,7 @@ def reproduce(
     ]
     results = run_tasks(order, out, workers=workers, scheduler=scheduler, progress=progress)
     figures = out / "figures"
-    report = _analyse(out, studies, fig19, table1, placements, quick, figures)
+    report = _analyse(out, studies, fig19, table1, placements, quick, figures, bound)
     report.update(
         mode="quick" if quick else "full",
         runs=len(results),

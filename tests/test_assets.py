@@ -29,7 +29,10 @@ def disc_sum(scenario) -> float:
     return float(np.pi * np.sum(scenario.robots.effective_radii**2))
 
 
-@pytest.mark.parametrize("path", bundled_environments(), ids=lambda p: p.stem)
+PAPER_ENVIRONMENTS = [p for p in bundled_environments() if p.stem.startswith("study")]
+
+
+@pytest.mark.parametrize("path", PAPER_ENVIRONMENTS, ids=lambda p: p.stem)
 def test_every_environment_loads_and_says_it_is_a_reconstruction(path):
     env = Environment.from_file(path)
     data = json.loads(path.read_text())
@@ -54,6 +57,16 @@ def test_every_scenario_parses_with_robots_inside_and_clear_of_walls(path):
     for i, p in enumerate(s.robots.positions):
         assert s.env.contains(p), f"{path.name}: robot {i}"
     check_robots(s.env, s.robots.positions_array, s.robots.effective_radii)  # raises naming the robot
+
+
+def test_the_study1_bound_domain_is_a_convex_polygon_of_area_1():
+    env = Environment.from_file(ASSETS / "environments" / "regular16.json")
+    # 16 vertices rounded to 15 decimals: the area is 1 to ~1e-15; 1e-12 as above
+    assert abs(env.area - 1.0) < AREA_TOL and len(env.outer) == 16 and not len(env.reflex_vertices)
+    assert (
+        "not a paper environment"
+        in json.loads((ASSETS / "environments" / "regular16.json").read_text())["description"]
+    )
 
 
 def test_areas_are_the_papers():
@@ -89,11 +102,35 @@ def test_study3_numbers_and_the_idle_node():
     assert s.env.name == "study3" and s.controller.kind == "visibility-power"
     assert g.controller.kind == "geodesic-power"
     assert g.robots == s.robots and g.environment == s.environment
-    # The node with r = 0.18 starts inside the disc of the r = 0.74 node: its power cell is empty,
+    # The node with r = 0.18 starts inside the disc of the r = 0.58 node: its power cell is empty,
     # so the law gives it no motion ('a node remains idle', Section 4).
     i = s.robots.radii.index(0.18)
-    cs = cells(s.env, s.robots.positions_array, s.robots.effective_radii)
+    host = s.robots.radii.index(0.58)
+    x = s.robots.positions_array
+    assert np.hypot(*(x[i] - x[host])) + 0.18 < 0.58
+    cs = cells(s.env, x, s.robots.effective_radii)
     assert cs[i].area == 0.0
+
+
+def test_study3_and_table1_starts_follow_the_stated_halton_rule():
+    """The headers say where the nodes start; the files must hold exactly those points (4 decimals)."""
+    from sim.deploy import halton_points
+    from sim.sweep import load_spec
+
+    s = load_scenario("study3")
+    pts = np.round(halton_points(s.env, 17, margin=0.05), 4)
+    others = [j for j, r in enumerate(s.robots.radii) if r != 0.18]
+    assert list(s.robots.radii[:9]) == [0.74, 0.42, 0.47, 0.48, 0.5, 0.55, 0.58, 0.62, 0.67]
+    assert np.array_equal(s.robots.positions_array[others], pts[:9])
+    spec = load_spec(ASSETS / "sweeps" / "table1.toml")
+    for v in spec.variants:
+        x = np.array(v["robots.positions"])
+        n = len(x)
+        assert np.array_equal(
+            x[:10], s.robots.positions_array
+        )  # 'the other nodes' positions remain the same'
+        assert np.array_equal(x[10:], pts[9 : 9 + n - 10])
+        assert v["robots.radii"][10:] == [0.5] * (n - 10)
 
 
 def test_study4_starts_in_the_upper_left_and_has_a_narrow_passage():

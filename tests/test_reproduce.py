@@ -7,7 +7,6 @@ is the one the stored runs give, and that each met/not-met verdict follows from 
 
 from __future__ import annotations
 
-import itertools
 import json
 import math
 from pathlib import Path
@@ -117,7 +116,18 @@ def test_fig19_and_table1_verdicts_follow_from_the_runs(quick):
         assert r["max_coverage"] == pytest.approx(expect, rel=1e-12)  # two float sums: round-off only
         assert r["final_coverage"] <= r["max_coverage"] + 1e-12
     h = [r["final_coverage"] for r in rows]
-    assert claims["fig19-monotone"]["met"] == all(b >= a for a, b in itertools.pairwise(h))
+    # monotone up to the first k at which H reaches C_max = 1 at the paper's precision
+    ks = [r["k"] for r in rows]
+    reach = next(
+        (
+            k
+            for k, r in zip(ks, rows, strict=True)
+            if r["max_coverage"] >= 1 and r["final_coverage"] >= FULL_PERCENT
+        ),
+        None,
+    )
+    upto = [j for j, k in enumerate(ks) if reach is None or k <= reach]
+    assert claims["fig19-monotone"]["met"] == all(h[j + 1] >= h[j] for j in upto[:-1])
     assert claims["fig19-meets"]["met"] == (h[-1] >= FULL_PERCENT)
     t1 = {r["N"]: r for r in report["table1"]}
     assert sorted(t1) == [12, 14, 18]
@@ -152,3 +162,16 @@ def test_bad_options(capsys):
     assert reproduce_main(["--bogus"]) == 2
     err = capsys.readouterr().err
     assert "Traceback" not in err and err.count("\n") == 2
+
+
+# Every claim of Section 4 that the bundled reconstructions reproduce, checked on the quick
+# variant so that a change to the law, the world or a scenario that loses one fails here.
+# Study 1's ">= 99 % of C_max" is not among them: at sum |B_i| / |A| = 1.199 the law's local
+# maxima stay near 97 % even in a convex domain (the full report's upper-bound probe).
+EXPECTED_MET = CLAIMS - {"study1"}
+
+
+def test_the_reproduced_paper_claims_hold(quick):
+    report = json.loads((quick / "report.json").read_text())
+    missed = {c["id"]: c["ours"] for c in report["claims"] if c["id"] in EXPECTED_MET and not c["met"]}
+    assert not missed
