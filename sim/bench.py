@@ -145,20 +145,25 @@ def bench_control(repeats: int = 10) -> list[dict]:
     from controllers.visibility_power import VisibilityPowerController
     from sim.visibility import visibility
 
-    law = VisibilityPowerController()
     rows = []
     for n in (30, 100):
         env, x, r = _robots(n)
+        laws = {
+            "cells + n control vectors": VisibilityPowerController(),
+            # the opt-in step check: each robot scores its step against the exact local H
+            "cells + n control vectors, line search": VisibilityPowerController(line_search=True, env=env),
+        }
+        for what, law in laws.items():
 
-        def step(env=env, x=x, r=r):
-            # one visibility polygon per robot per step, shared by the cells and the views,
-            # as the world loop does
-            vis = [visibility(env, p) for p in x]
-            cells(env, x, r, vis)
-            return [law(v) for v in local_views(env, x, r, visibilities=vis)]
+            def step(env=env, x=x, r=r, law=law):
+                # one visibility polygon per robot per step, shared by the cells and the views,
+                # as the world loop does
+                vis = [visibility(env, p) for p in x]
+                cells(env, x, r, vis)
+                return [law(v) for v in local_views(env, x, r, visibilities=vis, period=0.05)]
 
-        wall, cpu = _both(step, repeats)
-        rows.append({"what": "cells + n control vectors", "n": n, "wall_ms": 1e3 * wall, "cpu_ms": 1e3 * cpu})
+            wall, cpu = _both(step, repeats)
+            rows.append({"what": what, "n": n, "wall_ms": 1e3 * wall, "cpu_ms": 1e3 * cpu})
     rows.extend(_tessellation_comparison(repeats))
     return rows
 
