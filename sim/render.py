@@ -537,7 +537,13 @@ class FrameRenderer:
 
             model_xml = mjcf.build(env, self.positions[0], self.radii)
         W, H = self.size
+        from sim import mjcf
+
+        # frame the walls too: they stand outside A, as thick as the default MJCF makes them
+        walls = mjcf.resolved(env)
+        pad = walls.margin + walls.thickness
         xmin, ymin, xmax, ymax = env.bounds
+        xmin, ymin, xmax, ymax = xmin - pad, ymin - pad, xmax + pad, ymax + pad
         width, height = xmax - xmin, ymax - ymin
         extent = max(height, width * H / W) * (1 + 2 * self.style.margin)
         self.pixel = extent / H
