@@ -59,15 +59,9 @@ def comb(scale: float = 1.0, teeth: int = 4):
 
 
 def _points(env, n, rng):
-    import shapely
+    from sim.deploy import uniform_points
 
-    x0, y0, x1, y1 = env.bounds
-    out = []
-    while len(out) < n:
-        p = rng.uniform((x0, y0), (x1, y1))
-        if shapely.contains_xy(env.polygon, *p):
-            out.append(p)
-    return np.array(out)
+    return uniform_points(env, n, rng)
 
 
 def _robots(n: int, seed: int = 0):

@@ -3,7 +3,8 @@
 The paper draws its initial states and never lists them.  Where a bundled
 scenario needs a spread-out start it takes points of the Halton sequence
 (bases 2 and 3) over the bounding box of A, keeping those inside A at a
-margin from ∂A, in sequence order.  The rule has no free parameter besides
+margin from ∂A, in sequence order.  :func:`uniform_points` draws random
+starts (benchmarks, tests, sensitivity runs) by the same inside-and-clear test.  The rule has no free parameter besides
 the margin, so a reconstruction built on it cannot be tuned point by point,
 and adding robots (Table 1) only appends the next points of the sequence.
 """
@@ -16,7 +17,7 @@ import numpy as np
 
 from sim.environment import Environment
 
-__all__ = ["halton", "halton_points"]
+__all__ = ["halton", "halton_points", "uniform_points"]
 
 
 def halton(index: int, base: int) -> float:
@@ -71,3 +72,31 @@ def halton_points(env: Environment, count: int, *, margin: float = 0.0, skip: in
         if env.contains(p) and env.boundary_distance(p) >= margin:
             out.append(p)
     return np.array(out[skip:], dtype=float).reshape(-1, 2)
+
+
+def uniform_points(
+    env: Environment, count: int, rng: np.random.Generator, *, margin: float = 0.0
+) -> np.ndarray:
+    """``count`` points drawn uniformly in A, each farther than ``margin`` from ∂A (rejection sampling).
+
+    Each candidate is one ``rng.uniform`` draw of an (x, y) pair in the bounding
+    box, so the points are a fixed function of the generator's state.
+
+    Examples
+    --------
+    >>> ell = Environment([(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)])
+    >>> x = uniform_points(ell, 4, np.random.default_rng(0), margin=0.1)
+    >>> x.shape, all(ell.contains(p) and ell.boundary_distance(p) > 0.1 for p in x)
+    ((4, 2), True)
+    """
+    if count < 0:
+        raise ValueError(f"uniform_points: count must be >= 0, got {count!r}")
+    if not (margin >= 0 and math.isfinite(margin)):
+        raise ValueError(f"uniform_points: margin must be a finite number >= 0, got {margin!r}")
+    x0, y0, x1, y1 = env.bounds
+    out = []
+    while len(out) < count:
+        p = rng.uniform((x0, y0), (x1, y1))
+        if env.contains(p) and (margin == 0 or env.boundary_distance(p) > margin):
+            out.append(p)
+    return np.array(out, dtype=float).reshape(-1, 2)

@@ -24,7 +24,6 @@ mode made it.
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import time
@@ -35,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from sim.scenario import ASSETS, load_scenario
-from sim.sweep import RunTask, SweepError, load_spec, parse_spec, run_tasks
+from sim.sweep import RunTask, load_spec, parse_spec, run_tasks
 
 __all__ = ["PAPER", "QUICK", "Claim", "reproduce", "reproduce_main"]
 
@@ -144,7 +143,7 @@ def _placement_tasks() -> list[RunTask]:
     ``later Halton``: the m added nodes take the Halton points after the eight that Table 1 uses;
     ``uniform``: m points drawn uniformly in A (numpy ``default_rng(N)``), at least 0.05 from ∂A.
     """
-    from sim.deploy import halton_points
+    from sim.deploy import halton_points, uniform_points
 
     spec = load_spec(ASSETS / "sweeps" / "table1.toml")
     base = spec.scenario
@@ -155,7 +154,10 @@ def _placement_tasks() -> list[RunTask]:
     for n in (12, 14, 18):
         m = n - 10
         later = halton_points(env, m, margin=0.05, skip=9 + 8)
-        for label, extra in (("later Halton", later), ("uniform", _uniform_points(env, m, n, 0.05))):
+        for label, extra in (
+            ("later Halton", later),
+            ("uniform", uniform_points(env, m, np.random.default_rng(n), margin=0.05)),
+        ):
             variants.append(
                 {
                     "label": f"{label} N = {n}",
@@ -165,18 +167,6 @@ def _placement_tasks() -> list[RunTask]:
             )
     data = {"name": "table1-placements", "engine": spec.engine, "record_every": spec.record_every}
     return parse_spec({**data, "variants": variants}, scenario=base).tasks()
-
-
-def _uniform_points(env, m: int, seed: int, margin: float) -> np.ndarray:
-    """m points uniform in A at least ``margin`` from ∂A (rejection sampling in the bounding box)."""
-    rng = np.random.default_rng(seed)
-    x0, y0, x1, y1 = env.bounds
-    pts = []
-    while len(pts) < m:
-        p = (float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1)))
-        if env.contains(p) and env.boundary_distance(p) >= margin:
-            pts.append(p)
-    return np.array(pts)
 
 
 # -- analysis ---------------------------------------------------------------------------------------
@@ -718,15 +708,6 @@ def reproduce(
     return report
 
 
-class _ArgError(Exception):
-    pass
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line and exit 2, not argparse's usage block
-        raise _ArgError(message)
-
-
 def reproduce_main(argv: Sequence[str] | None = None) -> int:
     """``python -m sim reproduce [--out DIR] [--quick] [--workers N] [--scheduler ADDRESS]``; the exit code.
 
@@ -738,8 +719,7 @@ def reproduce_main(argv: Sequence[str] | None = None) -> int:
     >>> reproduce_main(["--workers", "0"])
     2
     """
-    from sim.progress import ProgressBar
-    from sim.sweep import RunsFailed
+    from sim.sweep import _ArgError, _Parser, run_from_cli
 
     p = _Parser(prog="python -m sim reproduce", description="Reproduce the paper's Section 4 and report.")
     p.add_argument(
@@ -759,27 +739,17 @@ def reproduce_main(argv: Sequence[str] | None = None) -> int:
     if args.workers is not None and args.workers < 1:
         print(f"viscov reproduce: --workers must be at least 1, got {args.workers}", file=sys.stderr)
         return 2
-    bar = ProgressBar("reproduce", enabled=False if args.quiet else None)
-    try:
-        report = reproduce(
+    code, report = run_from_cli(
+        "reproduce",
+        "reproduce",
+        args.out,
+        args.quiet,
+        lambda bar: reproduce(
             args.out, quick=args.quick, workers=args.workers, scheduler=args.scheduler, progress=bar
-        )
-    except RunsFailed as exc:
-        bar.close()
-        print(f"viscov reproduce: {exc}", file=sys.stderr)
-        return 1
-    except SweepError as exc:
-        bar.close()
-        print(f"viscov reproduce: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        bar.close()
-        print(
-            f"viscov reproduce: interrupted; finished runs are kept in {args.out} (re-run to resume)",
-            file=sys.stderr,
-        )
-        return 130
-    bar.close()
+        ),
+    )
+    if code:
+        return code
     met = sum(c["met"] for c in report["claims"])
     print(
         f"viscov reproduce: {met} of {len(report['claims'])} claims met; report in {args.out / 'report.md'}",

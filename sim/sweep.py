@@ -1027,6 +1027,30 @@ def _parser() -> _Parser:
     return p
 
 
+def run_from_cli(command: str, label: str, out, quiet: bool, work):
+    """Run ``work(progress_bar)`` for a subcommand; return (exit code, its result or None).
+
+    The exit codes shared by ``sweep`` and ``reproduce``: 0 done; 1 some runs
+    failed; 2 bad input; 130 interrupted (finished runs are kept and reused).
+    Each failure prints one line, ``viscov COMMAND: ...``, and no traceback.
+    """
+    from sim.progress import ProgressBar
+
+    bar = ProgressBar(label, enabled=False if quiet else None)
+    try:
+        return 0, work(bar)
+    except RunsFailed as exc:
+        code, msg = 1, str(exc)
+    except SweepError as exc:
+        code, msg = 2, str(exc)
+    except KeyboardInterrupt:
+        code, msg = 130, f"interrupted; finished runs are kept in {out} (re-run to resume)"
+    finally:
+        bar.close()
+    print(f"viscov {command}: {msg}", file=sys.stderr)
+    return code, None
+
+
 def sweep_main(argv: Sequence[str] | None = None) -> int:
     """``python -m sim sweep SPEC.toml [--workers N] [--scheduler ADDRESS] [--out DIR]``; the exit code.
 
@@ -1038,7 +1062,6 @@ def sweep_main(argv: Sequence[str] | None = None) -> int:
     >>> sweep_main(["no-such-spec.toml"])
     2
     """
-    from sim.progress import ProgressBar
 
     try:
         args = _parser().parse_args(list(sys.argv[1:] if argv is None else argv))
@@ -1056,23 +1079,14 @@ def sweep_main(argv: Sequence[str] | None = None) -> int:
         print(f"viscov sweep: {exc}", file=sys.stderr)
         return 2
     out = args.out or Path("sweeps") / spec.name
-    bar = ProgressBar(f"sweep {spec.name}", enabled=False if args.quiet else None)
-    try:
-        results = run_sweep(spec, out, workers=args.workers, scheduler=args.scheduler, progress=bar)
-    except RunsFailed as exc:
-        bar.close()
-        print(f"viscov sweep: {exc}", file=sys.stderr)
-        return 1
-    except SweepError as exc:
-        bar.close()
-        print(f"viscov sweep: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        bar.close()
-        print(
-            f"viscov sweep: interrupted; finished runs are kept in {out} (re-run to resume)", file=sys.stderr
-        )
-        return 130
-    bar.close()
+    code, results = run_from_cli(
+        "sweep",
+        f"sweep {spec.name}",
+        out,
+        args.quiet,
+        lambda bar: run_sweep(spec, out, workers=args.workers, scheduler=args.scheduler, progress=bar),
+    )
+    if code:
+        return code
     print(f"viscov sweep: {len(results)} runs in {out} (summary: {out / 'summary.csv'})", file=sys.stderr)
     return 0

@@ -560,20 +560,9 @@ def random_robots(env: Environment, n: int, rng, clearance: float) -> np.ndarray
     >>> x.shape, all(bench_environment().boundary_distance(p) > 0.05 for p in x)
     ((5, 2), True)
     """
-    import shapely
+    from sim.deploy import uniform_points
 
-    xmin, ymin, xmax, ymax = env.bounds
-    out = []
-    while len(out) < n:
-        p = rng.uniform((xmin, ymin), (xmax, ymax))
-        if shapely.contains_xy(env.polygon, *p) and env.boundary_distance(p) > clearance:
-            out.append(p)
-    return np.array(out).reshape(-1, 2)
-
-
-# the render benchmark imports these under their first names
-_bench_environment = bench_environment
-_random_robots = random_robots
+    return uniform_points(env, n, rng, margin=clearance)
 
 
 def benchmark(

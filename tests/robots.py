@@ -4,19 +4,12 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-import shapely
+from sim.deploy import uniform_points
 
 
 def random_points(env, n, rng, min_wall=0.0):
-    """n points uniformly in A, at least ``min_wall`` from ∂A."""
-    x0, y0, x1, y1 = env.bounds
-    out = []
-    while len(out) < n:
-        p = rng.uniform((x0, y0), (x1, y1))
-        if shapely.contains_xy(env.polygon, *p) and env.boundary_distance(p) > min_wall:
-            out.append(p)
-    return np.array(out)
+    """n points uniformly in A, farther than ``min_wall`` from ∂A."""
+    return uniform_points(env, n, rng, margin=min_wall)
 
 
 def random_configuration(env, rng, n_max=7, infinite=True):

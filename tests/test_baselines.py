@@ -16,6 +16,7 @@ from controllers.geodesic_power import GeodesicPowerController
 from controllers.unlimited_visibility import UnlimitedVisibilityController
 from controllers.visibility_power import VisibilityPowerController, gradient
 from sim.coverage import coverage, gaussian_mixture
+from sim.deploy import uniform_points as random_points
 from sim.environment import Environment
 from sim.geodesic import geodesic_gradient
 from tests.catalogue import environment
@@ -24,16 +25,6 @@ from tests.oracle import gaussian_polygon_integral
 SQUARE = Environment([(0, 0), (4, 0), (4, 4), (0, 4)], name="square4")
 L_ROOM = Environment([(0, 0), (4, 0), (4, 2), (2, 2), (2, 4), (0, 4)], name="L_room")
 LAWS = [EuclideanPowerController, UnlimitedVisibilityController, GeodesicPowerController]
-
-
-def random_points(env, k, rng):
-    xmin, ymin, xmax, ymax = env.bounds
-    out = []
-    while len(out) < k:
-        p = rng.uniform([xmin, ymin], [xmax, ymax])
-        if env.contains(p):
-            out.append(p)
-    return np.array(out)
 
 
 def make(cls, env, **kw):

@@ -10,6 +10,7 @@ import shapely
 
 from sim import geodesic as G
 from sim.coverage import coverage, gaussian_mixture
+from sim.deploy import uniform_points as random_points
 from sim.environment import Environment
 from sim.visibility import visibility, visibility_disc
 from tests.catalogue import CASES, ENVIRONMENTS, environment
@@ -19,16 +20,6 @@ L_ROOM = Environment([(0, 0), (4, 0), (4, 2), (2, 2), (2, 4), (0, 4)], name="L_r
 # A U: an inner wall [1,2]x[0,2] rising from the floor; reflex vertices (1, 2) and (2, 2) at its tips.
 U_ROOM = Environment([(0, 0), (1, 0), (1, 2), (2, 2), (2, 0), (3, 0), (3, 3), (0, 3)], name="U_room")
 SQUARE = Environment([(0, 0), (4, 0), (4, 4), (0, 4)], name="square4")
-
-
-def random_points(env, k, rng):
-    xmin, ymin, xmax, ymax = env.bounds
-    out = []
-    while len(out) < k:
-        p = rng.uniform([xmin, ymin], [xmax, ymax])
-        if env.contains(p):
-            out.append(p)
-    return np.array(out)
 
 
 # -- geodesic distance -----------------------------------------------------------------------------------
