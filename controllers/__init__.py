@@ -50,7 +50,7 @@ def make(kind: str, params: dict | None = None):
     Examples
     --------
     >>> make("visibility-power", {"gain": 2.0})
-    VisibilityPowerController(gain=2.0, max_speed=0.2, max_turn_rate=0.1, unlimited=False, line_search=False, max_halvings=8, slide=True)
+    VisibilityPowerController(gain=2.0, max_speed=inf, max_turn_rate=1.0, unlimited=False, line_search=False, max_halvings=8, slide=True)
     >>> make("visibility-power", {"gian": 2.0})
     Traceback (most recent call last):
     ...

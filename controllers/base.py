@@ -31,6 +31,7 @@ __all__ = [
     "check_map_law",
     "check_view",
     "communication_neighbours",
+    "covered_area_gradient",
     "effective_radii",
     "limit_speed",
     "local_view",
@@ -66,8 +67,10 @@ class LocalView:
         The common radius R_∞ ≥ diam(conv A) that stands for an unlimited sensor
         in power distances (study 5 of the paper).
     area : float
-        |A|, the normalising constant of the uniform density φ = 1/|A| (a
-        scalar every robot is configured with, not a map).
+        |A| (a scalar every robot can be configured with, not a map): it turns
+        ∂H/∂x_i into the gradient of the covered area for a normalised density
+        (:func:`covered_area_gradient`).  The paper's law with the uniform
+        density does not use it.
     density : Density or None
         φ; ``None`` is the uniform density.
     period : float or None
@@ -192,6 +195,29 @@ def local_views(env, positions, radii, density=None, visibilities=None, period=N
     return [_view(env, x, r, i, d[i], density, vis, period) for i in range(len(x))]
 
 
+def covered_area_gradient(view: LocalView, dH) -> np.ndarray:
+    """The vector every law's gain multiplies: |A| · ∂H/∂x_i, the gradient of the covered area.
+
+    H (eq. 2) is a fraction of A, so ∂H/∂x_i has units 1/length and its size
+    scales as 1/|A|.  For the uniform density (φ = 1/|A|), |A| · H is the
+    covered area |∪_i C_i|, so |A| · ∂H/∂x_i = ∂|∪_i C_i|/∂x_i has units of
+    length: u_i = gain · ∂|∪_i C_i|/∂x_i is a velocity for a gain in 1/s, and
+    scaling A, the positions and the radii by s scales u_i by s and leaves
+    H(t) unchanged.  For a normalised density φ (∫_A φ = 1) the same scaling
+    gives |A| · ∫_{∪ C_i} φ, the φ-weighted covered area, which is the covered
+    area when φ is uniform; so the gain keeps its units (1/s) and its meaning
+    for every φ.
+
+    Examples
+    --------
+    >>> env = Environment([(0, 0), (2, 0), (2, 2), (0, 2)])
+    >>> view = local_view(env, [(1.0, 1.0)], [0.5], 0)
+    >>> covered_area_gradient(view, [0.25, -0.5]).tolist()  # |A| = 4
+    [1.0, -2.0]
+    """
+    return view.area * np.asarray(dH, dtype=float)
+
+
 def limit_speed(u: np.ndarray, gain: float, max_speed: float) -> np.ndarray:
     """``gain * u``, scaled down (keeping its direction) so its norm is at most ``max_speed``.
 
@@ -241,7 +267,12 @@ def project_at_boundary(view: LocalView, u: np.ndarray) -> np.ndarray:
 
 
 def check_gains(owner: str, gain, max_speed) -> None:
-    """Every law's gain (positive, finite) and speed limit (positive; ``inf`` for none).
+    """Every law's gain (positive, finite, in 1/s) and speed limit (positive; ``inf``, the default, for none).
+
+    The gain multiplies :func:`covered_area_gradient`, so it is a rate (1/s)
+    and needs no length: the same gain works for a map in millimetres or in
+    kilometres.  ``max_speed`` is a physical cap (length units per second);
+    no law caps the speed unless it is given.
 
     A value that is not a number is a ``TypeError``; one out of range an
     :class:`~sim.errors.InvalidParameter` naming ``owner`` and the key.

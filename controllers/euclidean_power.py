@@ -19,8 +19,10 @@ robots of B_c^i only (eq. 12; a disc B_j can touch B_i only if
 
 projected onto ∂A for a robot on the boundary (eqs. 30-31, as the paper's law,
 so that no law pushes a robot out of A) and followed by the direction-keeping
-speed limit.  Units are those of the paper's law: H_E is a fraction of A, the
-uniform density is φ = 1/|A|.  On the circle ∂B_i the power
+speed limit.  Units are those of the paper's law: H_E is a fraction of A (the
+uniform density is φ = 1/|A|), and the gain (1/s) multiplies |A| · ∂H_E/∂x_i,
+the gradient of the covered area
+(:func:`controllers.base.covered_area_gradient`).  On the circle ∂B_i the power
 distance of i is 0, so a point of it is in i's power cell iff it lies outside
 every other (open) disc B_j: the arcs are the parts of the circle that lie in A
 and in no other disc, found exactly (circle-segment and circle-circle
@@ -58,6 +60,7 @@ import shapely
 from controllers.base import (
     LocalView,
     check_map_law,
+    covered_area_gradient,
     limit_speed,
     project_at_boundary,
     require_map,
@@ -175,15 +178,15 @@ def euclidean_gradient(env: Environment, positions, radii, density=None) -> np.n
 class EuclideanPowerController:
     """Cortés-Martínez-Bullo (2005) coverage law with heterogeneous power cells and Euclidean discs.
 
-    ``u_i = limit(gain · proj(∫_{∂Cell_i ∩ ∂B_i} φ n_o dq), max_speed)``, see the module docstring;
+    ``u_i = limit(gain · proj(|A| ∫_{∂Cell_i ∩ ∂B_i} φ n_o dq), max_speed)``, see the module docstring;
     proj is the projection onto ∂A of eqs. (30-31) for a robot on the boundary.
 
     Parameters
     ----------
     gain : float
-        Positive finite gain on the gradient (which has units 1/length: H_E is a fraction).
+        Positive finite gain (1/s) on the gradient of the covered area |A| · ∂H_E/∂x_i.
     max_speed : float
-        Positive speed limit (``inf`` for none); the direction is kept.
+        Positive speed limit (length units per second); ``inf``, the default, for none.
     env : Environment
         The map of A the law assumes (it clips B_i with A's polygon, including
         walls the robot cannot see).  Required when the controller is called.
@@ -192,21 +195,21 @@ class EuclideanPowerController:
     --------
     >>> from controllers.base import local_views
     >>> env = Environment([(0, 0), (4, 0), (4, 4), (0, 4)])
-    >>> law = EuclideanPowerController(gain=1.0, max_speed=10.0, env=env)
+    >>> law = EuclideanPowerController(env=env)
     >>> views = local_views(env, [(0.5, 2.0), (3.5, 2.0)], [1.0, 1.0])
-    >>> (np.round(law(views[0]) * env.area, 12) + 0.0).tolist()
+    >>> (np.round(law(views[0]), 12) + 0.0).tolist()  # gain 1/s times ∫ n_o over the half circle
     [1.732050807569, 0.0]
     """
 
     gain: float = 1.0
-    max_speed: float = 0.2
+    max_speed: float = math.inf
     env: Environment | None = None
 
     def __post_init__(self):
         check_map_law(self)
 
     def gradient(self, view: LocalView) -> np.ndarray:
-        """∂H_E/∂x_i = ∫_{∂Cell_i ∩ ∂B_i} φ n_o dq from robot i's local view (before projection, gain, limit)."""
+        """∂H_E/∂x_i = ∫_{∂Cell_i ∩ ∂B_i} φ n_o dq from robot i's local view (H_E a fraction; before scaling)."""
         env = require_map(self, view)
         if math.isinf(view.radius) or view.radius >= view.r_inf:
             return np.zeros(2)
@@ -224,4 +227,5 @@ class EuclideanPowerController:
         )
 
     def __call__(self, view: LocalView) -> np.ndarray:
-        return limit_speed(project_at_boundary(view, self.gradient(view)), self.gain, self.max_speed)
+        g = covered_area_gradient(view, self.gradient(view))
+        return limit_speed(project_at_boundary(view, g), self.gain, self.max_speed)

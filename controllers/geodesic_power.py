@@ -18,7 +18,9 @@ by the true H like every other and can report H_g next to it
 
 Law
 ---
-``u_i = limit(gain · proj(∂H_g/∂x_i), max_speed)`` — proj the projection onto
+``u_i = limit(gain · proj(|A| · ∂H_g/∂x_i), max_speed)`` — the gain (1/s) on the
+gradient of the covered area, as for every law
+(:func:`controllers.base.covered_area_gradient`), proj the projection onto
 ∂A of eqs. (30-31) for a robot on the boundary — with the gradient (G) derived in
 ``sim.geometry.geodesic``: the arcs of ∂GD_i on the boundary of the union (i.e. in i's
 geodesic power cell), the arc about x_i weighted by its outward normal as in
@@ -46,7 +48,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.base import LocalView, check_map_law, limit_speed, project_at_boundary, require_map
+from controllers.base import (
+    LocalView,
+    check_map_law,
+    covered_area_gradient,
+    limit_speed,
+    project_at_boundary,
+    require_map,
+)
 from sim.geometry.environment import Environment
 from sim.geometry.geodesic import (
     gradient_from_arcs,
@@ -65,9 +74,9 @@ class GeodesicPowerController:
     Parameters
     ----------
     gain : float
-        Positive gain on the gradient.
+        Positive gain (1/s) on the gradient of the covered area |A| · ∂H_g/∂x_i.
     max_speed : float
-        Positive speed limit; the direction is kept.
+        Positive speed limit (length units per second), the direction kept; ``inf``, the default, for none.
     env : Environment
         The map of A (geodesic distances need it).  Required when called.
 
@@ -75,14 +84,14 @@ class GeodesicPowerController:
     --------
     >>> from controllers.base import local_views
     >>> env = Environment([(0, 0), (4, 0), (4, 4), (0, 4)])
-    >>> law = GeodesicPowerController(gain=1.0, max_speed=10.0, env=env)
+    >>> law = GeodesicPowerController(env=env)
     >>> views = local_views(env, [(0.5, 2.0), (3.5, 2.0)], [1.0, 1.0])
-    >>> (np.round(law(views[0]) * env.area, 12) + 0.0).tolist()  # convex room: the Euclidean law
+    >>> (np.round(law(views[0]), 12) + 0.0).tolist()  # convex room: the Euclidean law
     [1.732050807569, 0.0]
     """
 
     gain: float = 1.0
-    max_speed: float = 0.2
+    max_speed: float = math.inf
     env: Environment | None = None
 
     def __post_init__(self):
@@ -117,4 +126,5 @@ class GeodesicPowerController:
         return gradient_from_arcs(src, own, union_boundary_arcs(src, own), view.density, view.area)
 
     def __call__(self, view: LocalView) -> np.ndarray:
-        return limit_speed(project_at_boundary(view, self.gradient(view)), self.gain, self.max_speed)
+        g = covered_area_gradient(view, self.gradient(view))
+        return limit_speed(project_at_boundary(view, g), self.gain, self.max_speed)

@@ -21,7 +21,10 @@ eq. (28).  With φ ≡ c the inner integral is c ∫ δ dδ = c (δmax² − δm
 
     u_i,b = Σ_l −n_o c (‖p_b,l − p_r,l‖² − ‖p_a,l − p_r,l‖²) / (2 ‖p_r,l − x_i‖),
 
-with c = 1/|A| for the uniform density of H (eq. 2).
+with c = 1/|A| for the uniform density of H (eq. 2).  The gain multiplies
+|A| · u_i,b (:func:`controllers.base.covered_area_gradient`), as in the paper's
+law: for the uniform density that is the same sum with c = 1, the gradient of
+the covered area, so no |A| is needed.
 
 Implementation: a thin wrapper around the paper's controller
 (``VisibilityPowerController(unlimited=True)``: every radius, the robot's and
@@ -55,12 +58,13 @@ class UnlimitedVisibilityController:
     Parameters
     ----------
     gain : float
-        Positive finite gain on the gradient (units 1/length: H is a fraction).
+        Positive finite gain (1/s) on the gradient of the covered area, as in
+        ``VisibilityPowerController``.
     max_speed : float
-        Positive speed limit (``inf`` for none); the direction is kept.
+        Positive speed limit (length units per second); ``inf``, the default, for none.
     max_turn_rate : float
-        The paper controller's cap on the speed near a reflex vertex (see
-        ``VisibilityPowerController``), with the same default.
+        The paper controller's cap on the speed near a reflex vertex, in rad/s
+        (see ``VisibilityPowerController``), with the same default.
 
     The law is exact when the local view was built with unlimited radii
     (``r = inf``): B_c^i (radius r_i + R_max, eq. 12) then holds every robot, as
@@ -78,13 +82,13 @@ class UnlimitedVisibilityController:
     >>> from controllers.base import local_views
     >>> from sim.geometry.environment import Environment
     >>> env = Environment([(0, 0), (1, 0), (1, 0.5), (0.5, 0.5), (0.5, 1.5), (0, 1.5)])
-    >>> law = UnlimitedVisibilityController(gain=1.0, max_speed=10.0)
+    >>> law = UnlimitedVisibilityController()
     >>> np.round(law.gradient(local_views(env, [(0.75, 0.25)], [math.inf])[0]), 12).tolist()
     [-0.5, -0.5]
     """
 
-    gain: float = 1.0
-    max_speed: float = 0.2
+    gain: float = _PAPER_DEFAULTS["gain"]
+    max_speed: float = _PAPER_DEFAULTS["max_speed"]
     max_turn_rate: float = _PAPER_DEFAULTS["max_turn_rate"]
     _law: VisibilityPowerController = field(init=False, repr=False, compare=False)
 
@@ -102,7 +106,7 @@ class UnlimitedVisibilityController:
         object.__setattr__(self, "_law", law)
 
     def gradient(self, view: LocalView) -> np.ndarray:
-        """u_i,b of eq. (34) from robot i's local view (before projection, gain and limits)."""
+        """u_i,b of eq. (34) from robot i's local view (∂H/∂x_i, H a fraction; before projection, gain and limits)."""
         check_view(type(self).__name__, view)
         return local_gradient(view, unlimited=True)
 

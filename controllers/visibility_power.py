@@ -20,7 +20,10 @@ What of A the law uses (Remark 3): robot i's own visibility polygon, whose
 pieces are labelled wall or frontier by its own sensing, and the visibility
 polygons broadcast by the robots inside B_c^i.  On ∂A the projection of eqs.
 (30-31) needs the tangent of ∂A at x_i, read from the two wall pieces of VP_i
-that meet at x_i.  |A| enters only as the constant of the uniform density.
+that meet at x_i.  The gain multiplies the gradient of the covered area
+(:func:`controllers.base.covered_area_gradient`), so with the uniform density
+the law needs neither |A| nor any length: it is computed from the local view
+alone, and a map drawn in any length unit gives the same H(t).
 
 Sampled steps and the line search
 ---------------------------------
@@ -60,7 +63,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from controllers.base import LocalView, check_gains, limit_speed, local_views, project_at_boundary
+from controllers.base import (
+    LocalView,
+    check_gains,
+    covered_area_gradient,
+    limit_speed,
+    local_views,
+    project_at_boundary,
+)
 from controllers.rollout import clip_step
 from sim.errors import InvalidParameter
 from sim.geometry.arcs import GAUSS16, arc_panels
@@ -71,6 +81,7 @@ from sim.geometry.union import Density, Exposed, coverage, exposed_boundary, ove
 from sim.geometry.visibility import visibility
 
 __all__ = [
+    "DEFAULT_TURN_RATE",
     "VisibilityPowerController",
     "arc_term",
     "frontier_term",
@@ -81,6 +92,9 @@ __all__ = [
 ]
 
 _GL_X, _GL_W = GAUSS16
+
+DEFAULT_TURN_RATE = 1.0
+"""rad/s: the default ``max_turn_rate`` (measured choice, see the README's "Units and defaults")."""
 
 
 def _packed(view: LocalView, unlimited: bool = False):
@@ -100,10 +114,13 @@ def _exposed(view: LocalView, unlimited: bool = False) -> Exposed:
 
 
 def _uniform_gradient_and_reach(view: LocalView, unlimited: bool = False):
-    """(∂H/∂x_i, distance to the nearest reflex vertex of VP_i) in one compiled pass, uniform φ."""
+    """(∂|∪ C_j|/∂x_i, distance to the nearest reflex vertex of VP_i) in one compiled pass, uniform φ.
+
+    The gradient of the covered area itself (the kernel's normalising area is 1), so |A| is not needed.
+    """
     p, me, nbs = _packed(view, unlimited)
     gx, gy, reach = uniform_gradient(
-        me, nbs, p.cx, p.cy, p.cr, p.V, p.L, p.vstart, LENGTH_TOL * 0.5 * view.r_inf, view.area
+        me, nbs, p.cx, p.cy, p.cr, p.V, p.L, p.vstart, LENGTH_TOL * 0.5 * view.r_inf, 1.0
     )
     return np.array([gx, gy]), reach
 
@@ -289,18 +306,25 @@ class VisibilityPowerController:
     Parameters
     ----------
     gain : float
-        u_i = gain · ∂H/∂x_i before the speed limit (H is a fraction of A, so
-        ∂H/∂x_i has units 1/length).
+        1/s.  u_i = gain · ∂|∪_j C_j|/∂x_i before the limits: the gradient of the
+        covered area (for uniform φ; the φ-weighted area |A| ∫_{∪ C_j} φ for a
+        normalised φ, see :func:`controllers.base.covered_area_gradient`), a
+        length, so u_i is a velocity in the map's own unit and the gain needs
+        no length.
     max_speed : float
-        The speed limit; a faster command is scaled down, keeping its direction.
+        The speed limit (length units per second), a physical cap; a faster
+        command is scaled down, keeping its direction.  ``inf`` (the default):
+        no cap.
     max_turn_rate : float
-        The frontier term (eq. 28) grows like 1/‖p_r − x_i‖ and moves the robot
-        around the reflex vertex p_r, turning its frontiers at |u|/‖p_r − x_i‖
-        rad/s.  The speed is also capped at ``max_turn_rate · ‖p_r − x_i‖`` for
-        the nearest reflex vertex the robot sees, so that a sampled controller
-        (control period ~0.05 s) turns a frontier by a few milliradians per
-        period and follows the monotone flow of Theorem 1 instead of hopping
-        round the vertex.  Scaling u by a positive factor keeps dH/dt ≥ 0 (eq. 32).
+        rad/s.  The frontier term (eq. 28) grows like 1/‖p_r − x_i‖ and moves
+        the robot around the reflex vertex p_r, turning its frontiers at
+        |u|/‖p_r − x_i‖ rad/s.  The speed is capped at
+        ``max_turn_rate · ‖p_r − x_i‖`` for the nearest reflex vertex the robot
+        sees, so that a sampled controller turns a frontier by at most
+        ``max_turn_rate · period`` rad per control period and follows the
+        monotone flow of Theorem 1 instead of hopping round the vertex.  A
+        ratio of two lengths per second, so the cap is the same at every scale;
+        scaling u by a positive factor keeps dH/dt ≥ 0 (eq. 32).  ``inf``: no cap.
     unlimited : bool
         Treat every sensor as unlimited: eq. (34), the Lu et al. (2011) case.
     line_search : bool
@@ -326,22 +350,22 @@ class VisibilityPowerController:
     >>> from controllers.base import local_views
     >>> env = Environment([(0, 0), (2, 0), (2, 2), (0, 2)])
     >>> views = local_views(env, [(0.3, 1.0), (1.7, 1.0)], [0.5, 0.5])
-    >>> law = VisibilityPowerController(gain=1.0, max_speed=1.0)
+    >>> law = VisibilityPowerController()
     >>> u0 = law(views[0])
     >>> bool(u0[0] > 0), bool(abs(u0[1]) < 1e-12)  # pushed away from the wall x = 0
     (True, True)
 
     With the line search the map and the control period are needed:
 
-    >>> checked = VisibilityPowerController(gain=1.0, max_speed=1.0, line_search=True, env=env)
+    >>> checked = VisibilityPowerController(line_search=True, env=env)
     >>> views = local_views(env, [(0.3, 1.0), (1.7, 1.0)], [0.5, 0.5], period=0.05)
     >>> bool(np.array_equal(checked(views[0]), law(views[0])))  # far from any kink: no halving
     True
     """
 
     gain: float = 1.0
-    max_speed: float = 0.2
-    max_turn_rate: float = 0.1
+    max_speed: float = math.inf
+    max_turn_rate: float = DEFAULT_TURN_RATE
     unlimited: bool = False
     line_search: bool = False
     max_halvings: int = 8
@@ -378,10 +402,10 @@ class VisibilityPowerController:
         return self._checked(view, g, reach, u)
 
     def _gradient(self, view: LocalView):
-        """(∂H/∂x_i, distance to the nearest reflex vertex robot i sees)."""
+        """(the covered area's gradient, the gain's operand; distance to the nearest reflex vertex robot i sees)."""
         if view.density is None:
             return _uniform_gradient_and_reach(view, self.unlimited)
-        return local_gradient(view, self.unlimited), _reflex_distance(view)
+        return covered_area_gradient(view, local_gradient(view, self.unlimited)), _reflex_distance(view)
 
     def _command(self, view: LocalView, g: np.ndarray, reach: float) -> np.ndarray:
         """The direction g projected on ∂A (eqs. 30-31), scaled by the gain, then speed-limited."""

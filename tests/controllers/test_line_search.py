@@ -53,7 +53,8 @@ STUDY5 = Environment(
 )
 STUDY5_X = [(0.3, 0.3), (1.2, 0.5)]
 STUDY5_R = [math.inf, math.inf]
-STUDY5_LAW = dict(gain=10.0, max_speed=0.3, max_turn_rate=1.0)
+# the bundled study-5 law: 10 / |A| per second on the covered area's gradient
+STUDY5_LAW = dict(gain=10.0 / STUDY5.area, max_speed=0.3, max_turn_rate=1.0)
 
 # H is a Green's-theorem sum of O(100) terms with coordinates O(3): its round-off is ~1e-15; 1e-12
 # leaves a wide margin yet is 1e-7 of the drops the plain law makes in the same runs.
@@ -187,7 +188,7 @@ def _lowering_moves(env, run, r) -> tuple[int, int]:
 
 @pytest.mark.parametrize("name", ["square", "L", "comb", "spiral", "collinear"])
 def test_catalogue_rollouts_with_line_search(name):
-    """An aggressive sampled law (gain 10, τ = 0.1, no turn-rate cap) with and without the check.
+    """An aggressive sampled law (gain 10 / |A|, τ = 0.1, no turn-rate cap) with and without the check.
 
     The check guarantees, per robot, that its own move alone (the others held fixed) does not lower
     the global H, provided every disc its new disc meets belongs to a robot of B_c^i.  Simultaneous
@@ -199,7 +200,7 @@ def test_catalogue_rollouts_with_line_search(name):
     """
     env = environment(name)
     x, r = random_configuration(env, np.random.default_rng(2015), n_max=6)
-    kw = dict(gain=10.0, max_speed=0.3, max_turn_rate=math.inf)
+    kw = dict(gain=10.0 / env.area, max_speed=0.3, max_turn_rate=math.inf)
     dt, steps = 0.1, 100
     plain = rollout(env, x, r, VisibilityPowerController(**kw), steps=steps, dt=dt)
     law = VisibilityPowerController(**kw, line_search=True, env=env)
@@ -219,7 +220,7 @@ def test_line_search_with_a_density():
     phi = gaussian_mixture(env, [(1.5, 0.5), (0.5, 1.5)], [0.3, 0.3])
     x, r = np.array([(0.3, 0.3), (0.6, 0.4), (0.4, 0.7)]), np.array([0.35, 0.3, 0.4])
     law = VisibilityPowerController(
-        gain=10.0, max_speed=0.3, max_turn_rate=math.inf, line_search=True, env=env
+        gain=10.0 / env.area, max_speed=0.3, max_turn_rate=math.inf, line_search=True, env=env
     )
     run = rollout(env, x, r, law, steps=25, dt=0.1, density=phi)
     assert run.coverage[-1] > run.coverage[0]
@@ -239,7 +240,7 @@ def test_convex_room_far_from_kinks_gives_the_plain_law_exactly():
     env = Environment([(0, 0), (4, 0), (4, 4), (0, 4)])
     # three overlapping discs well inside the room: smooth H, every robot pushed by its lens arcs
     x, r = np.array([(1.6, 1.9), (2.4, 2.0), (2.0, 2.6)]), np.array([0.6, 0.7, 0.5])
-    plain = VisibilityPowerController(gain=1.0, max_speed=0.5)
+    plain = VisibilityPowerController(gain=1.0 / env.area, max_speed=0.5)
     checked = dataclasses.replace(plain, line_search=True, env=env)
     run = rollout(env, x, r, plain, steps=20, dt=0.05)
     for pos in run.positions:
