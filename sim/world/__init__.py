@@ -13,12 +13,22 @@ Examples
 
 from sim.errors import WorldError
 from sim.world.colours import robot_colors
-from sim.world.loop import MIN_RAYS, SENSING, StepTiming, World, WorldConfig, substeps
-from sim.world.mjcf import DEFAULT_OPTIONS, MJCFOptions, build, check_robots, resolved, wall_pieces
+from sim.world.loop import MIN_RAYS, SENSING, StepTiming, World, WorldConfig, hold_on_boundary, substeps
+from sim.world.mjcf import (
+    CONTACTS,
+    DEFAULT_OPTIONS,
+    MJCFOptions,
+    build,
+    check_robots,
+    default_body_radius,
+    resolved,
+    wall_pieces,
+)
 from sim.world.raycast import RaySensor, crosscheck, rays_to_visibility, visibility_from_rays
 from sim.world.recording import Recording
 
 __all__ = [
+    "CONTACTS",
     "DEFAULT_OPTIONS",
     "MIN_RAYS",
     "SENSING",
@@ -32,6 +42,8 @@ __all__ = [
     "build",
     "check_robots",
     "crosscheck",
+    "default_body_radius",
+    "hold_on_boundary",
     "rays_to_visibility",
     "resolved",
     "robot_colors",

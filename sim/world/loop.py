@@ -9,10 +9,17 @@ One control step (:meth:`World.step`), every ``ctrl_dt`` seconds:
    and the positions, radii and VPs of the robots in its communication disc;
 4. call the controller on each view, u_i = controller(view_i);
 5. write u_i as the ctrl of robot i's two velocity actuators;
-6. step the physics ``n_substeps = ctrl_dt / sim_dt`` times.
+6. step the physics ``n_substeps = ctrl_dt / sim_dt`` times;
+7. point robots (``contact = "point"``, the default) that a wall contact let
+   pass ∂A by its penetration depth are put back on ∂A, at the nearest point
+   (:func:`hold_on_boundary`): the walls are hard for x_i, as A is closed.
 
 Nothing draws or sleeps.  The controller's velocity is exactly what the law
-gives; the walls keep the robots in A through contacts.  The same scenario
+gives; the walls keep the robots in A through contacts.  A point robot on ∂A
+is on ∂A for its sensing too, so the law's boundary branch (eqs. 30-31)
+projects its command onto the wall; a command that still points into a wall
+is projected by the frictionless contact itself, which keeps the tangential
+part of the velocity.  The same scenario
 and seed give bit-identical trajectories (MuJoCo is deterministic on one
 thread, the laws are pure functions, and the only random choice, the phase
 of each robot's ray fan, comes from ``seed``).
@@ -39,11 +46,12 @@ from sim.errors import InvalidParameter, InvalidRobots, WorldError
 from sim.geometry import Density, Environment, cells, coverage, max_coverage
 from sim.geometry.visibility import visibility
 from sim.io import atomic_write_text
-from sim.world.mjcf import DEFAULT_OPTIONS, MJCFOptions, build, check_robots
+from sim.world.mjcf import DEFAULT_OPTIONS, MJCFOptions, build, check_robots, resolved
 from sim.world.raycast import RaySensor
 from sim.world.recording import Recording
 
 __all__ = [
+    "HOLD_SLACK",
     "MIN_RAYS",
     "SENSING",
     "STEP_RATIO_TOL",
@@ -52,6 +60,7 @@ __all__ = [
     "World",
     "WorldConfig",
     "WorldError",
+    "hold_on_boundary",
     "substeps",
 ]
 
@@ -63,6 +72,44 @@ MIN_RAYS = 8
 
 STEP_RATIO_TOL = 1e-9
 """Relative tolerance of "ctrl_dt is an integer multiple of sim_dt" (decimal steps are not exact in binary)."""
+
+HOLD_SLACK = 1e-15
+"""Times (max |vertex coordinate| + diam(A)): the inward nudges :func:`hold_on_boundary` tries when the
+foot of the perpendicular rounds outside A; ten of them stay below the visibility sweep's on-∂A
+tolerance (1e-14 of the same scale), so the robot still senses itself on ∂A."""
+
+
+def hold_on_boundary(env: Environment, point) -> np.ndarray:
+    """The point of ∂A nearest to ``point`` (a point just outside A), as a point of A.
+
+    The foot of the perpendicular on the nearest edge; if round-off puts it a
+    hair outside A it is nudged inward along that edge's normal by at most
+    ten :data:`HOLD_SLACK` steps, so it stays on ∂A as the visibility sweep
+    sees it.
+
+    Examples
+    --------
+    >>> env = Environment([(0, 0), (3, 0), (3, 1), (0, 1)])
+    >>> hold_on_boundary(env, (1.25, -0.001)).tolist()
+    [1.25, 0.0]
+    >>> hold_on_boundary(env, (3.002, 1.001)).tolist()  # past a corner: the corner
+    [3.0, 1.0]
+    """
+    p = np.asarray(point, dtype=float)
+    e = env.edges
+    a, ab = e[:, 0], e[:, 1] - e[:, 0]
+    t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.einsum("ij,ij->i", ab, ab), 0.0, 1.0)
+    feet = a + t[:, None] * ab
+    k = int(np.argmin(np.hypot(*(feet - p).T)))
+    q = feet[k]
+    if env.contains(q):
+        return q
+    inward = np.array([-ab[k, 1], ab[k, 0]]) / math.hypot(*ab[k])  # A lies left of every edge
+    step = HOLD_SLACK * (float(np.abs(env.vertices).max()) + env.diameter)
+    for m in range(1, 11):
+        if env.contains(q + m * step * inward):
+            return q + m * step * inward
+    raise WorldError(f"no point of {env.name!r} within {10 * step:.3g} of the foot {q.tolist()} on ∂A")
 
 
 def substeps(sim_dt: float, ctrl_dt: float) -> int:
@@ -230,6 +277,7 @@ class World:
         self.options = options
         self.n = len(x)
         self.xml = build(env, x, r, options=options)
+        self._body_radius = resolved(env, options, x).robot_radius
         self.model = mujoco.MjModel.from_xml_string(self.xml)
         self.data = mujoco.MjData(self.model)
         m = self.model
@@ -355,6 +403,8 @@ class World:
         for k, w in enumerate(self.data.warning):
             if w.number > before[k]:
                 self._first_warning.setdefault(mujoco.mjtWarning(k).name, self.time)
+        if self.options.contact == "point":
+            self._hold_point_robots()
         self.steps += 1
         tm = self.timing
         tm.sense += t1 - t0
@@ -363,6 +413,24 @@ class World:
         tm.steps += 1
         tm.per_step.append((t1 - t0, t2 - t1, t3 - t2))
         return self.positions
+
+    def _hold_point_robots(self) -> None:
+        """Put every robot that a contact let pass ∂A back on ∂A (see :func:`hold_on_boundary`).
+
+        A robot farther out than the walls reach (margin + thickness) broke through them; it is left
+        where it is, for the next step's check to report.
+        """
+        x = self.positions
+        res = resolved(self.env, self.options)
+        reach = res.margin + res.thickness
+        for i, p in enumerate(x):
+            if np.isfinite(p).all() and not self.env.contains(p) and self.env.boundary_distance(p) <= reach:
+                self.data.qpos[self._qadr[i]] = hold_on_boundary(self.env, p)
+
+    @property
+    def body_radius(self) -> float:
+        """The radius of the robots' body spheres (given, or the default that fits the starts)."""
+        return self._body_radius
 
     # -- a whole run ------------------------------------------------------------------------------
 

@@ -36,6 +36,29 @@ follow the spike.  So the walls are two layers, both in geom group 1:
 ``wall_offset`` moves faces and pieces outward; it exists to show that the
 cross-check catches walls in the wrong place.
 
+Robots and contacts
+-------------------
+Each robot is a body on two slide joints.  The body stands at its start
+position and each joint's reference is the start coordinate, so ``qpos0``
+is the start configuration (a viewer opens on it) and ``qpos`` is the world
+position x_i itself; the keyframe ``initial`` holds the same state.
+
+What the walls stop (``contact``):
+
+* ``"point"`` (the default): the paper's robot is a point x_i ∈ A, with
+  ∂A part of A.  The walls stop a probe sphere at x_i (radius
+  :data:`POINT_PROBE` · diam(A), smaller than the ray faces' margin), so x_i
+  can reach ∂A; the world (:mod:`sim.world.loop`) then holds it on ∂A, where
+  the law's own boundary branch (eqs. 30-31) runs.  The body sphere of radius
+  ``robot_radius`` is drawn, and does not collide.
+* ``"body"``: the body sphere collides, and x_i stays ``robot_radius`` off ∂A.
+
+Robot-wall contacts are frictionless by default (``friction = 0``, normal
+contact only), so a wall removes the normal part of a robot's velocity and
+keeps the tangential part: the projection of eq. (31).  Every length of a
+contact (the solver's impedance width, the probe) is relative to diam(A), and
+its time constant is in seconds, so a map in any length unit behaves the same.
+
 Names (looked up by the world, the ray caster and the renderer): bodies
 ``robot{i}``, joints ``robot{i}_x`` / ``robot{i}_y``, actuators
 ``robot{i}_vx`` / ``robot{i}_vy``, sites ``robot{i}_sensor``, geoms
@@ -59,13 +82,18 @@ from sim.geometry.arcs import signed_area
 from sim.world.colours import robot_colors
 
 __all__ = [
+    "BODY_CLEARANCE",
+    "BODY_FRACTION",
+    "CONTACTS",
     "DEFAULT_OPTIONS",
     "GROUP_FACES",
     "GROUP_ROBOTS",
     "GROUP_WALLS",
+    "POINT_PROBE",
     "MJCFOptions",
     "build",
     "check_robots",
+    "default_body_radius",
     "resolved",
     "wall_pieces",
 ]
@@ -75,6 +103,25 @@ GROUP_WALLS = 1
 GROUP_FACES = GROUP_WALLS
 GROUP_ROBOTS = 2
 """Geom group of the robot bodies."""
+GROUP_PROBES = 3
+"""Geom group of the point robots' contact probes (not drawn: MuJoCo shows groups 0-2 by default)."""
+
+CONTACTS = ("point", "body")
+"""What the walls stop: the robot's centre x_i (it reaches ∂A), or its body sphere."""
+
+BODY_FRACTION = 0.006
+"""The default body radius, times diam(A), when every start is clear of the walls by twice that."""
+
+BODY_CLEARANCE = 0.5
+"""The default body radius is at most this fraction of the smallest distance from a start to ∂A."""
+
+POINT_PROBE = 1e-6
+"""Times diam(A): the radius of a point robot's contact probe, below the ray faces' default margin
+(1e-5 · diam(A)), so the probe meets the wall pieces only after x_i has reached ∂A."""
+
+IMPEDANCE_WIDTH = 1e-3
+"""Times diam(A): the default penetration over which a contact stiffens (MuJoCo's solimp width;
+MuJoCo's own default, 0.001, is this for a map of diameter 1)."""
 
 # contype/conaffinity bits: a robot (type 2, affinity 1) touches a wall (type 1, affinity 2) because
 # 2 & 2 != 0, but never another robot (2 & 1 == 0 both ways).
@@ -95,7 +142,8 @@ class MJCFOptions:
     wall_thickness : float or None
         Thickness of the wall pieces; default 0.02 · diam(A).
     robot_radius : float or None
-        Radius of a robot's collision sphere; default 0.006 · diam(A).
+        Radius of a robot's body sphere; default :data:`BODY_FRACTION` · diam(A),
+        lowered to fit the starts (:func:`default_body_radius`).
     robot_mass : float
         Mass of a robot body (kg).
     kv : float
@@ -114,8 +162,19 @@ class MJCFOptions:
         Distance by which faces and pieces are moved outward from ∂A (inward if
         negative).  Only for fault-injection tests; 0 is the correct placement.
     contact_timeconst : float or None
-        ``solref`` time constant of robot-wall contacts; default 2 · timestep
+        ``solref`` time constant of robot-wall contacts (s); default 2 · timestep
         (MuJoCo's stability floor).
+    contact : {"point", "body"}
+        What the walls stop: the robot's centre (it reaches ∂A; the default) or
+        its body sphere (see the module notes).
+    friction : float
+        Sliding friction coefficient of robot-wall contacts, >= 0; 0 (the
+        default) is frictionless, the projection of eqs. (30-31).
+    contact_dampratio : float
+        ``solref`` damping ratio of robot-wall contacts (1: critical).
+    contact_width : float or None
+        Penetration over which a contact stiffens (MuJoCo's ``solimp`` width);
+        default :data:`IMPEDANCE_WIDTH` · diam(A).
     offwidth, offheight : int
         Offscreen framebuffer size; large enough for 1280x720 renders.
     fovy : float
@@ -145,12 +204,22 @@ class MJCFOptions:
     offwidth: int = 1920
     offheight: int = 1080
     fovy: float = 45.0
+    contact: str = "point"
+    friction: float = 0.0
+    contact_dampratio: float = 1.0
+    contact_width: float | None = None
 
     def __post_init__(self):
-        for name in ("wall_height", "wall_thickness", "robot_radius", "sensor_height", "contact_timeconst"):
+        optional = ("wall_height", "wall_thickness", "robot_radius", "sensor_height", "contact_timeconst")
+        for name in (*optional, "contact_width"):
             _check_positive(f"MJCFOptions.{name}", getattr(self, name), optional=True)
-        for name in ("robot_mass", "kv", "timestep", "fovy"):
+        for name in ("robot_mass", "kv", "timestep", "fovy", "contact_dampratio"):
             _check_positive(f"MJCFOptions.{name}", getattr(self, name))
+        if self.contact not in CONTACTS:
+            raise InvalidParameter(f"MJCFOptions.contact must be one of {CONTACTS}, got {self.contact!r}")
+        f = self.friction
+        if isinstance(f, bool) or not isinstance(f, (int, float)) or not (math.isfinite(f) and f >= 0):
+            raise InvalidParameter(f"MJCFOptions.friction must be a finite number >= 0, got {f!r}")
         if self.margin is not None and not (math.isfinite(self.margin) and self.margin >= 0):
             raise InvalidParameter(f"MJCFOptions.margin must be a finite number >= 0, got {self.margin!r}")
         if not (isinstance(self.wall_offset, (int, float)) and math.isfinite(self.wall_offset)):
@@ -198,10 +267,40 @@ class _Resolved:
     margin: float
     offset: float
     timeconst: float
+    width: float = 0.0
+    probe: float = 0.0
 
 
-def resolved(env: Environment, options: MJCFOptions = DEFAULT_OPTIONS) -> _Resolved:
+def default_body_radius(env: Environment, positions=()) -> float:
+    """The body radius used when none is given: a fraction of diam(A) that fits every start.
+
+    :data:`BODY_FRACTION` · diam(A), lowered to :data:`BODY_CLEARANCE` times the
+    smallest distance from a start to ∂A, so that no start that lies in A is
+    refused for its body (a start on ∂A itself is a point robot's start, see
+    ``contact``; it does not lower the radius).  A length relative to the map.
+
+    Examples
+    --------
+    >>> env = Environment([(0, 0), (12, 0), (12, 4), (0, 4)])
+    >>> round(default_body_radius(env) / env.diameter, 6)
+    0.006
+    >>> default_body_radius(env, [(6.0, 2.0), (0.0139, 2.0)])  # half of the 0.0139 clearance
+    0.00695
+    """
+    radius = BODY_FRACTION * env.diameter
+    for p in np.asarray(positions, dtype=float).reshape(-1, 2):
+        if env.contains(p):
+            d = env.boundary_distance(p)
+            if d > 0:
+                radius = min(radius, BODY_CLEARANCE * d)
+    return radius
+
+
+def resolved(env: Environment, options: MJCFOptions = DEFAULT_OPTIONS, positions=()) -> _Resolved:
     """The options with every ``None`` length replaced by its diam(A)-relative default.
+
+    ``positions`` are the starts the default body radius must fit
+    (:func:`default_body_radius`).
 
     Examples
     --------
@@ -213,7 +312,9 @@ def resolved(env: Environment, options: MJCFOptions = DEFAULT_OPTIONS) -> _Resol
     diam = env.diameter
     height = options.wall_height if options.wall_height is not None else 0.05 * diam
     thickness = options.wall_thickness if options.wall_thickness is not None else 0.02 * diam
-    robot_radius = options.robot_radius if options.robot_radius is not None else 0.006 * diam
+    robot_radius = options.robot_radius
+    if robot_radius is None:
+        robot_radius = default_body_radius(env, positions)
     sensor = options.sensor_height if options.sensor_height is not None else 0.5 * height
     if not sensor < height:
         raise InvalidParameter(f"MJCFOptions.sensor_height {sensor} must be below the wall height {height}")
@@ -222,7 +323,18 @@ def resolved(env: Environment, options: MJCFOptions = DEFAULT_OPTIONS) -> _Resol
     else:
         margin = options.margin if options.margin is not None else 1e-5 * diam
     timeconst = options.contact_timeconst if options.contact_timeconst is not None else 2.0 * options.timestep
-    return _Resolved(height, thickness, robot_radius, sensor, margin, float(options.wall_offset), timeconst)
+    width = options.contact_width if options.contact_width is not None else IMPEDANCE_WIDTH * diam
+    return _Resolved(
+        height,
+        thickness,
+        robot_radius,
+        sensor,
+        margin,
+        float(options.wall_offset),
+        timeconst,
+        width,
+        POINT_PROBE * diam,
+    )
 
 
 # -- robots ---------------------------------------------------------------------------------------
@@ -232,8 +344,11 @@ def check_robots(env: Environment, positions, radii, options: MJCFOptions = DEFA
     """Check that every robot starts in A, clear of the walls; return positions and radii as arrays.
 
     A robot is rejected, with a message naming it, when its position is not
-    finite, lies outside A (inside a wall when within the wall thickness of ∂A),
-    or is closer to ∂A than its body radius (its body would start inside a wall).
+    finite or lies outside A (inside a wall when within the wall thickness of
+    ∂A).  With ``contact = "body"`` a robot whose body sphere would start
+    inside a wall (closer to ∂A than ``robot_radius``) is rejected too; the
+    default body radius fits every start (:func:`default_body_radius`), and a
+    point robot may start anywhere in A, ∂A included.
 
     Examples
     --------
@@ -242,6 +357,7 @@ def check_robots(env: Environment, positions, radii, options: MJCFOptions = DEFA
     Traceback (most recent call last):
     ...
     sim.errors.InvalidRobots: robot 1: position [1.01, 0.5] is inside a wall (outside A by 0.01; walls are 0.0283 thick)
+    >>> x, r = check_robots(env, [(0.5, 0.5), (1.0, 0.5)], [0.3, 0.3])  # a point robot on ∂A
     """
     x = np.asarray(positions, dtype=float)
     r = np.asarray(radii, dtype=float).reshape(-1)
@@ -251,25 +367,30 @@ def check_robots(env: Environment, positions, radii, options: MJCFOptions = DEFA
         raise InvalidRobots(f"positions must have shape (n, 2), got {x.shape}")
     if len(r) != len(x):
         raise InvalidRobots(f"{len(x)} positions but {len(r)} radii")
-    res = resolved(env, options)
+    walls = resolved(env, options)
     for i, (p, ri) in enumerate(zip(x, r, strict=True)):
         if not np.isfinite(p).all():
             raise InvalidRobots(f"robot {i}: position {p.tolist()} is not finite")
         if not ri > 0:
             raise InvalidRobots(f"robot {i}: sensing radius must be positive, got {ri}")
-        d = env.boundary_distance(p)
         if not env.contains(p):
-            if d <= res.margin + res.offset + res.thickness:
+            d = env.boundary_distance(p)
+            if d <= walls.margin + walls.offset + walls.thickness:
                 raise InvalidRobots(
                     f"robot {i}: position {p.tolist()} is inside a wall "
-                    f"(outside A by {d:.3g}; walls are {res.thickness:.3g} thick)"
+                    f"(outside A by {d:.3g}; walls are {walls.thickness:.3g} thick)"
                 )
             raise InvalidRobots(f"robot {i}: position {p.tolist()} is outside the environment {env.name!r}")
-        if d < res.robot_radius:
-            raise InvalidRobots(
-                f"robot {i}: position {p.tolist()} is {d:.3g} from a wall, closer than its body "
-                f"radius {res.robot_radius:.3g}, so its body starts inside the wall"
-            )
+    if options.contact == "body":
+        rho = resolved(env, options, x).robot_radius
+        for i, p in enumerate(x):
+            d = env.boundary_distance(p)
+            if d < rho:
+                raise InvalidRobots(
+                    f"robot {i}: position {p.tolist()} is {d:.3g} from a wall, closer than its body "
+                    f'radius {rho:.3g}, so its body starts inside the wall (with contact = "body"; '
+                    f'a point robot, contact = "point", may start anywhere in A)'
+                )
     return x, r
 
 
@@ -419,7 +540,7 @@ def build(env: Environment, positions=(), radii=(), *, options: MJCFOptions = DE
     (4, 4, True)
     """
     x, r = check_robots(env, positions, radii, options)
-    res = resolved(env, options)
+    res = resolved(env, options, x)
     pieces = wall_pieces(env, options)
     colours = robot_colors(len(r))
     xmin, ymin, xmax, ymax = env.bounds
@@ -431,7 +552,7 @@ def build(env: Environment, positions=(), radii=(), *, options: MJCFOptions = DE
     cam_z = 1.08 * max(half_h, half_w / aspect) / tan_half + res.height
     diam = env.diameter
     wall_rgba = "0.42 0.43 0.47 1"
-    solref = f"{_f(res.timeconst)} 1"
+    contact = _contact_attributes(res, options)
 
     lines = [
         f"<mujoco model={quoteattr('viscov-' + env.name)}>",
@@ -468,7 +589,7 @@ def build(env: Environment, positions=(), radii=(), *, options: MJCFOptions = DE
     for name in meshes:
         lines.append(
             f'    <geom name="{name}" type="mesh" mesh="{name}" material="wall" group="{GROUP_WALLS}" '
-            f'contype="{_WALL_CONTYPE}" conaffinity="{_WALL_CONAFFINITY}" solref="{solref}"/>'
+            f'contype="{_WALL_CONTYPE}" conaffinity="{_WALL_CONAFFINITY}" {contact}/>'
         )
     if options.ray_surface == "plane":
         lines.append('    <body name="wall_faces">')
@@ -479,20 +600,7 @@ def build(env: Environment, positions=(), radii=(), *, options: MJCFOptions = DE
                 'contype="0" conaffinity="0"/>'
             )
         lines.append("    </body>")
-    z_body = res.robot_radius * 1.05
-    for i, rgba in enumerate(colours):
-        lines += [
-            f'    <body name="robot{i}" pos="0 0 {_f(z_body)}">',
-            f'      <joint name="robot{i}_x" type="slide" axis="1 0 0"/>',
-            f'      <joint name="robot{i}_y" type="slide" axis="0 1 0"/>',
-            f'      <geom name="robot{i}" type="sphere" size="{_f(res.robot_radius)}" '
-            f'mass="{_f(options.robot_mass)}" '
-            f'rgba="{_v(rgba)}" group="{GROUP_ROBOTS}" contype="{_ROBOT_CONTYPE}" '
-            f'conaffinity="{_ROBOT_CONAFFINITY}" solref="{solref}"/>',
-            f'      <site name="robot{i}_sensor" pos="0 0 {_f(res.sensor_height - z_body)}" '
-            f'size="{_f(res.robot_radius / 3)}" rgba="{_v(rgba)}" group="{GROUP_ROBOTS}"/>',
-            "    </body>",
-        ]
+    lines += _robot_lines(x, colours, res, options, contact)
     lines.append("  </worldbody>")
     if len(x):
         lines.append("  <actuator>")
@@ -509,6 +617,52 @@ def build(env: Environment, positions=(), radii=(), *, options: MJCFOptions = DE
         ]
     lines.append("</mujoco>")
     return "\n".join(lines) + "\n"
+
+
+def _contact_attributes(res: _Resolved, options: MJCFOptions) -> str:
+    """The contact attributes every colliding geom carries (walls and robots: a contact mixes the two)."""
+    if options.friction > 0:
+        # MuJoCo's torsional and rolling coefficients, for a contact with tangential friction
+        friction = f'condim="3" friction="{_f(options.friction)} 0.005 0.0001"'
+    else:
+        friction = 'condim="1" friction="0 0 0"'
+    solref = f'solref="{_f(res.timeconst)} {_f(options.contact_dampratio)}"'
+    # MuJoCo's default impedance curve, with its width (a length) relative to the map
+    return f'{solref} solimp="0.9 0.95 {_f(res.width)} 0.5 2" {friction}'
+
+
+def _robot_lines(x, colours, res: _Resolved, options: MJCFOptions, contact: str) -> list[str]:
+    """One body per robot at its start, slide joints referenced there (qpos0 = the start), sensor site."""
+    z_body = res.robot_radius * 1.05
+    point = options.contact == "point"
+    lines = []
+    for i, rgba in enumerate(colours):
+        p = x[i]
+        body = (
+            f'      <geom name="robot{i}" type="sphere" size="{_f(res.robot_radius)}" '
+            f'mass="{_f(options.robot_mass)}" rgba="{_v(rgba)}" group="{GROUP_ROBOTS}" '
+        )
+        if point:
+            # the drawn body does not collide; the probe at x_i does, so x_i itself meets ∂A
+            body += 'contype="0" conaffinity="0"/>'
+            probe = (
+                f'      <geom name="robot{i}_probe" type="sphere" size="{_f(res.probe)}" mass="0" '
+                f'rgba="0 0 0 0" group="{GROUP_PROBES}" contype="{_ROBOT_CONTYPE}" '
+                f'conaffinity="{_ROBOT_CONAFFINITY}" {contact}/>'
+            )
+        else:
+            body += f'contype="{_ROBOT_CONTYPE}" conaffinity="{_ROBOT_CONAFFINITY}" {contact}/>'
+        lines += [
+            f'    <body name="robot{i}" pos="{_v((p[0], p[1], z_body))}">',
+            f'      <joint name="robot{i}_x" type="slide" axis="1 0 0" ref="{_f(p[0])}"/>',
+            f'      <joint name="robot{i}_y" type="slide" axis="0 1 0" ref="{_f(p[1])}"/>',
+            body,
+            *([probe] if point else []),
+            f'      <site name="robot{i}_sensor" pos="0 0 {_f(res.sensor_height - z_body)}" '
+            f'size="{_f(res.robot_radius / 3)}" rgba="{_v(rgba)}" group="{GROUP_ROBOTS}"/>',
+            "    </body>",
+        ]
+    return lines
 
 
 def _extrude(piece: np.ndarray, height: float):

@@ -129,7 +129,7 @@ def test_robots_bodies_joints_actuators_sites():
     r = [0.3, 0.5, math.inf]
     opt = MJCFOptions(kv=123.0)
     model, data = _compile(build(env, x, r, options=opt))
-    res = resolved(env, opt)
+    res = resolved(env, opt, x)
     assert model.nq == model.nv == model.nu == 6
     np.testing.assert_array_equal(data.qpos.reshape(3, 2), x)  # the keyframe "initial"
     for i in range(3):
@@ -155,22 +155,42 @@ def test_robots_bodies_joints_actuators_sites():
     np.testing.assert_allclose(rgba, robot_colors(3), atol=1e-7)  # rgba is stored in float32
 
 
-def test_robots_collide_with_walls_but_not_with_each_other():
+@pytest.mark.parametrize("contact", ["point", "body"])
+def test_robots_collide_with_walls_but_not_with_each_other(contact):
     env = environment("square")
-    res = resolved(env)
-    rho = res.robot_radius
-    # two robots on top of each other, and a third touching the wall x = 2 (inside its body radius)
-    model, data = _compile(build(env, [(1.0, 1.0), (1.0, 1.0), (1.5, 1.0)], [0.5] * 3))
-    data.qpos[4] = 2.0 - 0.5 * rho
+    opt = MJCFOptions(contact=contact)
+    x = [(1.0, 1.0), (1.0, 1.0), (1.5, 1.0)]
+    res = resolved(env, opt, x)
+    # two robots on top of each other, and a third pushed into the wall x = 2: a point robot's
+    # probe just past ∂A (beyond the faces' margin), a body half its radius from ∂A
+    model, data = _compile(build(env, x, [0.5] * 3, options=opt))
+    data.qpos[4] = 2.0 + 2 * res.margin if contact == "point" else 2.0 - 0.5 * res.robot_radius
     mujoco.mj_forward(model, data)
     pairs = {tuple(sorted((data.contact.geom1[c], data.contact.geom2[c]))) for c in range(data.ncon)}
-    robot = {model.geom(f"robot{i}").id for i in range(3)}
+    name = "robot{}_probe" if contact == "point" else "robot{}"
+    robot = {model.geom(name.format(i)).id for i in range(3)}
     walls = set(_geoms(model, "wall"))
     assert data.ncon >= 1
     for g1, g2 in pairs:
         assert (g1 in robot) != (g2 in robot), "robot-robot or wall-wall contact"
-        assert model.geom(f"robot{2}").id in (g1, g2)
+        assert model.geom(name.format(2)).id in (g1, g2)
         assert (g1 in walls) or (g2 in walls)
+    if contact == "point":
+        # the drawn body does not collide: its sphere overlaps the wall without a contact
+        body = model.geom("robot2")
+        assert body.contype[0] == body.conaffinity[0] == 0 and body.size[0] > 2 * res.margin
+
+
+@pytest.mark.parametrize(("friction", "condim"), [(0.0, 1), (0.7, 3)])
+def test_contact_parameters_reach_the_model(friction, condim):
+    env = environment("square")
+    opt = MJCFOptions(friction=friction, contact_timeconst=0.02, contact_dampratio=0.8, contact_width=0.004)
+    model, _ = _compile(build(env, [(1.0, 1.0)], [0.5], options=opt))
+    for g in [model.geom("robot0_probe").id, *_geoms(model, "wall")]:
+        assert model.geom_condim[g] == condim
+        assert model.geom_friction[g][0] == friction
+        np.testing.assert_array_equal(model.geom_solref[g], [0.02, 0.8])
+        assert model.geom_solimp[g][2] == 0.004
 
 
 def test_scene_camera_frames_A_and_framebuffer_fits_720p():
@@ -209,8 +229,14 @@ def test_bad_robots_are_rejected_with_their_index():
         check_robots(env, [(1, 1), (2.5, 1.0)], [0.5, 0.5])
     with pytest.raises(ValueError, match=r"robot 0: position \[2.01, 1.0\] is inside a wall"):
         check_robots(env, [(2.01, 1.0)], [0.5])
+    body = MJCFOptions(contact="body", robot_radius=res.robot_radius)
     with pytest.raises(ValueError, match=r"robot 2: .* closer than its body radius"):
-        check_robots(env, [(1, 1), (1.5, 1.5), (1.0, 0.5 * res.robot_radius)], [0.5] * 3)
+        check_robots(env, [(1, 1), (1.5, 1.5), (1.0, 0.5 * res.robot_radius)], [0.5] * 3, body)
+    # a point robot, or a body of the default radius, fits the same start
+    check_robots(env, [(1, 1), (1.5, 1.5), (1.0, 0.5 * res.robot_radius)], [0.5] * 3)
+    check_robots(
+        env, [(1, 1), (1.5, 1.5), (1.0, 0.5 * res.robot_radius)], [0.5] * 3, MJCFOptions(contact="body")
+    )
     with pytest.raises(ValueError, match="robot 0: sensing radius must be positive"):
         build(env, [(1, 1)], [-1.0])
     with pytest.raises(ValueError, match="2 positions but 1 radii"):
@@ -227,6 +253,10 @@ def test_bad_robots_are_rejected_with_their_index():
         ({"ray_surface": "box"}, "MJCFOptions.ray_surface must be one of"),
         ({"offwidth": 640}, "smaller than the 1280x720 renders"),
         ({"margin": -1e-3}, "MJCFOptions.margin"),
+        ({"contact": "soft"}, "MJCFOptions.contact must be one of"),
+        ({"friction": -0.1}, "MJCFOptions.friction must be a finite number >= 0"),
+        ({"contact_width": 0.0}, "MJCFOptions.contact_width"),
+        ({"contact_dampratio": math.inf}, "MJCFOptions.contact_dampratio"),
     ],
 )
 def test_options_are_checked(kwargs, fragment):

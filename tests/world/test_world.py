@@ -64,25 +64,32 @@ def _near_walls(env, n, rng, lo, hi):
     return np.array(out)
 
 
+@pytest.mark.parametrize("contact", ["point", "body"])
 @pytest.mark.parametrize("case", CASES, ids=str)
-def test_one_second_of_random_commands_keeps_robots_in_A_without_warnings(case):
+def test_one_second_of_random_commands_keeps_robots_in_A_without_warnings(case, contact):
     env = case.env
     rho = resolved(env).robot_radius
     x = _near_walls(env, 6, np.random.default_rng(11), 2 * rho, 0.05 * env.diameter)
     # 0.2 diam(A)/s is faster than any bundled law runs (max_speed ≤ 0.2 length units per second)
     law = RandomHeading(speed=0.2 * env.diameter, seed=12)
-    world = World(env, x, np.full(6, 0.3 * env.diameter), law, config=WorldConfig(sim_dt=0.005, ctrl_dt=0.05))
-    touched = False
+    cfg = WorldConfig(sim_dt=0.005, ctrl_dt=0.05, mjcf=MJCFOptions(contact=contact))
+    world = World(env, x, np.full(6, 0.3 * env.diameter), law, config=cfg)
+    touched = on_boundary = False
     for _ in range(20):  # 20 control steps of 0.05 s: one simulated second
         p = world.step()
         touched |= world.data.ncon > 0
         for i, q in enumerate(p):
             assert env.contains(q), f"robot {i} at {q} is outside A"
-            # contacts are soft: a robot hitting a wall at speed v sinks in by about v · timeconst
-            # (0.2 diam/s · 0.01 s = 0.002 diam, a third of its body radius 0.006 diam); half the
-            # body radius bounds it with room to spare, and the body never reaches the far side
-            assert env.boundary_distance(q) >= 0.5 * rho, (i, q)
+            d = env.boundary_distance(q)
+            on_boundary |= d == 0
+            if contact == "body":
+                # contacts are soft: a robot hitting a wall at speed v sinks in by about v · timeconst
+                # (0.2 diam/s · 0.01 s = 0.002 diam, a third of its body radius 0.006 diam); half the
+                # body radius bounds it with room to spare, and the body never reaches the far side
+                assert d >= 0.5 * rho, (i, q)
     assert world.warnings == ()
+    # a point robot pushed into a wall is held on ∂A, where its own sensing sees it
+    assert on_boundary == (contact == "point")
     assert touched, "no robot reached a wall: the test did not exercise the walls"
     assert world.time == pytest.approx(1.0, abs=1e-12)
 
@@ -221,7 +228,11 @@ def test_controller_returning_garbage_is_reported():
     [
         ([(1.0, 1.0), (2.5, 1.0)], {}, r"robot 1: position \[2.5, 1.0\] is outside the environment"),
         ([(1.0, 1.0), (1.0, -0.01)], {}, r"robot 1: position \[1.0, -0.01\] is inside a wall"),
-        ([(0.005, 1.0)], {}, r"robot 0: .* closer than its body radius"),
+        (
+            [(0.005, 1.0)],
+            {"mjcf": MJCFOptions(contact="body", robot_radius=0.01)},
+            r"robot 0: .* closer than its body radius",
+        ),
         ([(1.0, 1.0)], {"sim_dt": 0.0}, "sim_dt must be a positive number of seconds, got 0.0"),
         ([(1.0, 1.0)], {"sim_dt": -0.005}, "sim_dt must be a positive number"),
         ([(1.0, 1.0)], {"ctrl_dt": 0.0}, "ctrl_dt must be a positive number"),
