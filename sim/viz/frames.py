@@ -203,7 +203,9 @@ class _RobotPoser:
                 )
             for j in slides:
                 axis = np.array(model.jnt_axis[j][:2], dtype=float)
-                self.slides.append((i, int(model.jnt_qposadr[j]), axis, float(axis @ base)))
+                adr = int(model.jnt_qposadr[j])
+                # a slide joint puts the body at pos + axis (qpos - ref), and qpos0 holds ref
+                self.slides.append((i, adr, axis, float(axis @ base - model.qpos0[adr])))
 
     def set(self, data, xy: np.ndarray) -> None:
         for i, adr, axis, offset in self.slides:
