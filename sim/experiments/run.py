@@ -83,6 +83,7 @@ def build_world(scenario: Scenario, *, record_every: int = 1) -> World:
             rays=run.rays,
             density=scenario.density.make(env),
             seed=run.seed,
+            mjcf=scenario.world.options(run.sim_dt),
             record_every=record_every,
         )
         return World(
@@ -237,7 +238,9 @@ def metrics_of(recording: Recording, scenario: Scenario, *, interrupted: bool = 
     ``max_coverage`` (C_max), ``final_coverage``, ``cell_areas`` (T x n),
     ``neighbours``, ``wall_seconds`` (the simulation), ``n``, ``radii``,
     ``controller`` (kind and parameters), ``warnings`` (MuJoCo), the run
-    settings, ``interrupted`` and ``timing`` (seconds per phase).
+    settings, ``world`` (the MuJoCo world as simulated: the body radius used, the
+    contact model, the wall sizes), ``units`` (the environment's length unit,
+    ``null`` if it names none), ``interrupted`` and ``timing`` (seconds per phase).
 
     Examples
     --------
@@ -260,6 +263,8 @@ def metrics_of(recording: Recording, scenario: Scenario, *, interrupted: bool = 
         "ctrl_dt": scenario.run.ctrl_dt,
         "sensing": scenario.run.sensing,
         "rays": scenario.run.rays if scenario.run.sensing == "rays" else 0,
+        "world": scenario.world.resolved(scenario.env, scenario.robots.positions_array, scenario.run.sim_dt),
+        "units": getattr(scenario.env, "units", None),
         "duration": scenario.run.duration,
         "simulated_seconds": float(recording.times[-1]) if len(recording.times) else 0.0,
         "interrupted": bool(interrupted),

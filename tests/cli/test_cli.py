@@ -312,7 +312,14 @@ BAD_RUNS = [
     ),
     (
         "robot in the wall",
-        lambda tmp: ["run", str(_bad_scenario(tmp, "[0.3, 0.3]", "[0.001, 0.3]"))],
+        lambda tmp: [
+            "run",
+            str(_bad_scenario(tmp, "[0.3, 0.3]", "[0.001, 0.3]")),
+            "--set",
+            "world.contact=body",
+            "--set",
+            "world.body_radius=0.01",
+        ],
         r"bad\.toml: robot 0: .*closer than its body radius",
     ),
     (

@@ -16,6 +16,7 @@ import controllers
 from sim.experiments import scenario as scen
 from sim.experiments.scenario import (
     ScenarioError,
+    WorldSpec,
     load_scenario,
     parse_scenario,
     parse_size,
@@ -74,7 +75,10 @@ def test_minimal_form_and_defaults(tree, monkeypatch):
         "analytic",
         360,
     )
-    assert (s.controller.gain, s.controller.max_speed, dict(s.controller.params)) == (1.0, 0.2, {})
+    # no default carries a length or a speed: gain in 1/s, no speed cap
+    assert (s.controller.gain, s.controller.max_speed, dict(s.controller.params)) == (1.0, math.inf, {})
+    assert s.world == WorldSpec() and s.world.contact == "point" and s.world.friction == 0.0
+    assert s.world.body_radius is None  # "auto": fitted to the map and the starts
     assert s.density.kind == "uniform" and s.density.make(s.env) is None
     assert (s.video.enabled, s.video.fps, s.video.size, s.video.speed) == (True, 30, (1280, 720), 1.0)
     assert s.robots.radii_scale == 1.0
@@ -150,7 +154,17 @@ def test_resolved_copy_round_trips(tree):
         "sensing": "analytic",
         "rays": 360,
     }
-    assert table["controller"] == {"kind": "visibility-power", "gain": 1.0, "max_speed": 0.2}
+    assert table["controller"] == {"kind": "visibility-power", "gain": 1.0, "max_speed": math.inf}
+    assert table["world"] == {
+        "body_radius": "auto",
+        "contact": "point",
+        "friction": 0.0,
+        "wall_height": "auto",
+        "wall_thickness": "auto",
+        "contact_timeconst": "auto",
+        "contact_dampratio": 1.0,
+        "contact_width": "auto",
+    }
     assert table["robots"]["radii"] == [0.4, "inf"] and table["robots"]["radii_scale"] == 1.0
     assert table["video"] == {"enabled": True, "fps": 30, "size": [1280, 720], "speed": 1.0}
     assert table["density"] == {"kind": "uniform"}

@@ -20,6 +20,7 @@ from sim.experiments.scenario.reader import (
     with_overrides,
 )
 from sim.experiments.scenario.schema import (
+    AUTO,
     DENSITY_KINDS,
     ControllerSpec,
     DensitySpec,
@@ -28,6 +29,7 @@ from sim.experiments.scenario.schema import (
     RunSpec,
     Scenario,
     VideoSpec,
+    WorldSpec,
     law_defaults,
     parse_size,
 )
@@ -35,6 +37,7 @@ from sim.experiments.scenario.writer import radius_value, to_dict, to_toml
 
 __all__ = [
     "ASSETS",
+    "AUTO",
     "DEFAULT_SCENARIO",
     "DENSITY_KINDS",
     "ControllerSpec",
@@ -45,6 +48,7 @@ __all__ = [
     "Scenario",
     "ScenarioError",
     "VideoSpec",
+    "WorldSpec",
     "bundled_environments",
     "bundled_scenarios",
     "catalogue",

@@ -17,6 +17,7 @@ from typing import Any
 
 from sim.errors import InvalidEnvironment, InvalidParameter, ScenarioError
 from sim.experiments.scenario.schema import (
+    AUTO,
     DENSITY_KINDS,
     MAX_FPS,
     ControllerSpec,
@@ -26,13 +27,14 @@ from sim.experiments.scenario.schema import (
     RunSpec,
     Scenario,
     VideoSpec,
+    WorldSpec,
     law_defaults,
     parse_size,
 )
 from sim.experiments.scenario.writer import to_dict
 from sim.geometry import Environment
 from sim.io import read_toml
-from sim.world import WorldConfig
+from sim.world import CONTACTS, WorldConfig
 
 __all__ = [
     "ASSETS",
@@ -252,6 +254,20 @@ class _Table:
         v = self.raw(name, default)
         return _number(v, self.dotted(name), self, positive=positive)
 
+    def limit(self, name: str, default) -> float:
+        """A positive number or ``inf`` (also spelled ``"inf"``): a cap, ``inf`` for none."""
+        v = self.raw(name, default)
+        if v == "inf" or (isinstance(v, float) and v == math.inf):
+            return math.inf
+        return _number(v, self.dotted(name), self, positive=True)
+
+    def auto(self, name: str, default, positive=True) -> float | None:
+        """A positive number, or ``"auto"`` (``None``): the default the world works out for the map."""
+        v = self.raw(name, AUTO if default is None else default)
+        if v == AUTO:
+            return None
+        return _number(v, self.dotted(name), self, positive=positive)
+
     def integer(self, name: str, default=..., minimum=None) -> int:
         v = self.raw(name, default)
         if isinstance(v, bool) or not isinstance(v, int):
@@ -318,6 +334,7 @@ def _from_table(data: dict, *, source, base, check_controller: bool, label: str 
     run = _parse_run(top.table("run"))
     density = _parse_density(top.table("density", {}))
     video = _parse_video(top.table("video", {}))
+    world = _parse_world(top.table("world", {}), run.sim_dt)
     top.done()
 
     scenario = Scenario(
@@ -328,6 +345,7 @@ def _from_table(data: dict, *, source, base, check_controller: bool, label: str 
         run=run,
         density=density,
         video=video,
+        world=world,
         description=description,
         source=source,
         env=env,
@@ -343,6 +361,28 @@ def _from_table(data: dict, *, source, base, check_controller: bool, label: str 
         except (ValueError, TypeError) as exc:
             raise ScenarioError(f"{label}: key 'controller': {exc}") from None
     return scenario
+
+
+def _parse_world(t: _Table, sim_dt: float) -> WorldSpec:
+    d = WorldSpec()
+    world = WorldSpec(
+        body_radius=t.auto("body_radius", d.body_radius),
+        contact=t.string("contact", d.contact, choices=CONTACTS),
+        friction=t.number("friction", d.friction),
+        wall_height=t.auto("wall_height", d.wall_height),
+        wall_thickness=t.auto("wall_thickness", d.wall_thickness),
+        contact_timeconst=t.auto("contact_timeconst", d.contact_timeconst),
+        contact_dampratio=t.number("contact_dampratio", d.contact_dampratio, positive=True),
+        contact_width=t.auto("contact_width", d.contact_width),
+    )
+    if world.friction < 0:
+        raise t.error("world.friction", f"must be at least 0, got {world.friction}")
+    t.done()
+    try:
+        world.options(sim_dt)
+    except InvalidParameter as exc:
+        raise t.error("world", str(exc)) from None
+    return world
 
 
 def _environment(top: _Table, base) -> tuple[Path, Environment]:
@@ -413,7 +453,7 @@ def _parse_controller(t: _Table) -> ControllerSpec:
     except ValueError as exc:
         raise ScenarioError(f"{t.label}: key 'controller': {exc}") from None
     gain = t.number("gain", defaults["gain"], positive=True)
-    max_speed = t.number("max_speed", defaults["max_speed"], positive=True)
+    max_speed = t.limit("max_speed", defaults["max_speed"])
     params_t = t.table("params", {})
     params = {}
     for k in params_t.data:

@@ -1,5 +1,11 @@
 """The scenario file's schema: one frozen dataclass per table, each default defined once.
 
+Units: lengths are in the environment's own unit, whatever it is (metres,
+millimetres, or the unit-free coordinates of the paper's studies), and times
+are in seconds.  No default carries a length or a speed: the defaults are
+rates (1/s, rad/s), times (s) and fractions of diam(A), so a floor plan in
+millimetres and the same plan in kilometres give the same H(t).
+
 A scenario file is TOML.  The minimal form names the environment, the
 robots, the controller and the duration; everything else has a default, listed
 here and written out in full by :func:`sim.experiments.scenario.to_toml`::
@@ -9,30 +15,31 @@ here and written out in full by :func:`sim.experiments.scenario.to_toml`::
     environment = "../environments/my-room.json"   # relative to this file
 
     [robots]
-    positions = [[0.5, 0.5], [1.0, 0.7]]  # initial x_i(0), inside A, pairwise distinct
+    positions = [[0.5, 0.5], [1.0, 0.7]]  # initial x_i(0), inside A (∂A included), pairwise distinct
     radii = [0.4, "inf"]                  # sensing radii r_i; "inf" = unlimited sensor
     radii_scale = 1.0                     # multiplies every finite radius (study 2 uses 0.7)
 
     [controller]
     kind = "visibility-power"             # a kind known to controllers.make
-    gain = 1.0                            # multiplies the gradient (eq. 17); default: the law's own
-    max_speed = 0.2                       # speed limit ‖u_i‖ ≤ max_speed; default: the law's own
+    gain = 1.0                            # 1/s, on the gradient of the covered area (eq. 17)
+    max_speed = inf                       # length units per second; inf = no cap
     # [controller.params]                 # further kind-specific parameters for controllers.make
 
     [run]                                 # defaults and bounds: sim.world.WorldConfig's
-    duration = 20.0                       # simulated seconds
+    duration = 20.0                       # simulated seconds (required)
     sim_dt = 0.005                        # physics timestep (s)
     ctrl_dt = 0.05                        # control period (s), an integer multiple of sim_dt
     seed = 0                              # seeds every random choice of the run
     sensing = "analytic"                  # "analytic" visibility or "rays" (MuJoCo ray casts)
     rays = 360                            # rays per robot when sensing = "rays" (K)
 
+    [world]                               # the MuJoCo world; defaults: sim.world.MJCFOptions'
+    body_radius = "auto"                  # 0.006 diam(A), lowered to fit the starts
+    contact = "point"                     # the walls stop x_i itself ("point") or its body ("body")
+    friction = 0.0                        # robot-wall friction; 0 = eqs. (30)-(31)
+
     [density]                             # φ of eq. (2)
     kind = "uniform"                      # or "gaussian-mixture" with [[density.components]]
-    # [[density.components]]
-    # mean = [0.5, 0.5]
-    # sigma = 0.1
-    # weight = 1.0
 
     [video]
     enabled = true
@@ -40,10 +47,12 @@ here and written out in full by :func:`sim.experiments.scenario.to_toml`::
     size = [1280, 720]                    # width, height in pixels (even numbers)
     speed = 1.0                           # simulated seconds per second of video
 
-Reading a file (:mod:`~sim.experiments.scenario.reader`) rejects unknown keys
-and type-checks every value; writing one
-(:mod:`~sim.experiments.scenario.writer`) gives a file that reads back to an
-equal :class:`Scenario`.
+Every key, with its default, unit and meaning, is in ``docs/scenario.md``,
+generated from these dataclasses (:mod:`sim.experiments.reference`); each
+field's ``metadata`` holds its description.  Reading a file
+(:mod:`~sim.experiments.scenario.reader`) rejects unknown keys and
+type-checks every value; writing one (:mod:`~sim.experiments.scenario.writer`)
+gives a file that reads back to an equal :class:`Scenario`.
 """
 
 from __future__ import annotations
@@ -59,9 +68,10 @@ import numpy as np
 
 import controllers
 from sim.geometry import Environment, gaussian_mixture
-from sim.world import WorldConfig
+from sim.world import DEFAULT_OPTIONS, MJCFOptions, WorldConfig, resolved
 
 __all__ = [
+    "AUTO",
     "DENSITY_KINDS",
     "MAX_FPS",
     "SHARED_LAW_PARAMETERS",
@@ -73,6 +83,8 @@ __all__ = [
     "RunSpec",
     "Scenario",
     "VideoSpec",
+    "WorldSpec",
+    "key",
     "law_defaults",
     "parse_size",
 ]
@@ -89,6 +101,15 @@ MAX_FPS = 240
 VIDEO_SIDES = (16, 4096)
 """Smallest and largest video width or height, in pixels."""
 
+AUTO = "auto"
+"""The file's spelling of a world setting left to its default (which depends on the map and the starts)."""
+
+
+def key(doc: str, unit: str = "", shown: str = "", **kwargs):
+    """A dataclass field of the file format: ``doc``, ``unit`` (and ``shown``, a default the
+    dataclass does not hold) describe it in ``docs/`` (its metadata)."""
+    return field(metadata={"doc": doc, "unit": unit, "shown": shown}, **kwargs)
+
 
 def law_defaults(kind: str) -> dict[str, float]:
     """The law ``kind``'s own defaults for :data:`SHARED_LAW_PARAMETERS`; ``ValueError`` for an unknown kind.
@@ -96,7 +117,7 @@ def law_defaults(kind: str) -> dict[str, float]:
     Examples
     --------
     >>> law_defaults("visibility-power")
-    {'gain': 1.0, 'max_speed': 0.2}
+    {'gain': 1.0, 'max_speed': inf}
     """
     cls = controllers.controller_class(kind)
     return {f.name: f.default for f in dataclasses.fields(cls) if f.name in SHARED_LAW_PARAMETERS}
@@ -112,9 +133,18 @@ class RobotsSpec:
     array([0.25,  inf])
     """
 
-    positions: tuple[tuple[float, float], ...]
-    radii: tuple[float, ...]
-    radii_scale: float = 1.0
+    positions: tuple[tuple[float, float], ...] = key(
+        "Initial positions x_i(0): an array of [x, y] pairs, each in A (its boundary included), "
+        "pairwise distinct.",
+        "length",
+    )
+    radii: tuple[float, ...] = key(
+        'Sensing radii r_i, one per position: positive numbers, or "inf" for an unlimited sensor.',
+        "length",
+    )
+    radii_scale: float = key(
+        "Multiplies every finite radius (study 2 of the paper uses 0.7).", "", default=1.0
+    )
 
     @property
     def n(self) -> int:
@@ -143,10 +173,22 @@ class ControllerSpec:
     ``controllers.make(kind, params)``.
     """
 
-    kind: str
-    gain: float
-    max_speed: float
-    params: Mapping[str, Any] = field(default_factory=dict)
+    kind: str = key("The control law, a kind known to `controllers.make` (see below).")
+    gain: float = key(
+        "Gain on the gradient of the covered area (eq. 17): u_i = gain · ∂|∪ C_j|/∂x_i, a velocity in "
+        "the map's unit; for a non-uniform density, the φ-weighted area |A| ∫ φ.",
+        "1/s",
+        shown="the law's (1.0)",
+    )
+    max_speed: float = key(
+        'Speed limit ‖u_i‖ ≤ max_speed, the direction kept; inf (or "inf") for none.',
+        "length/s",
+        shown="the law's (inf)",
+    )
+    params: Mapping[str, Any] = key(
+        "Table of the law's further parameters (`[controller.params]`), listed per kind below.",
+        default_factory=dict,
+    )
 
     def __post_init__(self):
         object.__setattr__(self, "params", MappingProxyType(dict(self.params)))
@@ -180,29 +222,48 @@ class ControllerSpec:
 class RunSpec:
     """Simulated time, steps, seed and how robots sense; the defaults are :class:`~sim.world.WorldConfig`'s."""
 
-    duration: float
-    sim_dt: float = WorldConfig.sim_dt
-    ctrl_dt: float = WorldConfig.ctrl_dt
-    seed: int = WorldConfig.seed
-    sensing: str = WorldConfig.sensing
-    rays: int = WorldConfig.rays
+    duration: float = key("Simulated time, at least one control period.", "s")
+    sim_dt: float = key(
+        "Physics timestep of the MuJoCo world. A time, so the same for every map scale.",
+        "s",
+        default=WorldConfig.sim_dt,
+    )
+    ctrl_dt: float = key(
+        "Control period: u_i is computed from fresh sensing every ctrl_dt and held in between; an "
+        "integer multiple of sim_dt. With the default gain (1/s) a step moves a robot by "
+        "gain·ctrl_dt = 5 % of the way its gradient points, at every scale.",
+        "s",
+        default=WorldConfig.ctrl_dt,
+    )
+    seed: int = key(
+        "Seeds every random choice of the run (the phases of the ray fans).", default=WorldConfig.seed
+    )
+    sensing: str = key(
+        'What the robots sense: "analytic" visibility polygons, or polygons rebuilt from MuJoCo ray '
+        'casts ("rays").',
+        default=WorldConfig.sensing,
+    )
+    rays: int = key('Rays per robot and control step when sensing = "rays" (K).', default=WorldConfig.rays)
 
 
 @dataclass(frozen=True)
 class GaussianSpec:
     """One isotropic component of a Gaussian-mixture density φ."""
 
-    mean: tuple[float, float]
-    sigma: float
-    weight: float = 1.0
+    mean: tuple[float, float] = key("Centre of the component, an [x, y] pair.", "length")
+    sigma: float = key("Standard deviation of the component, positive.", "length")
+    weight: float = key("Relative weight of the component, positive.", default=1.0)
 
 
 @dataclass(frozen=True)
 class DensitySpec:
     """The importance density φ of eq. (2); ``uniform`` is the paper's choice in Section 4."""
 
-    kind: str = "uniform"
-    components: tuple[GaussianSpec, ...] = ()
+    kind: str = key('"uniform" (the paper\'s choice) or "gaussian-mixture".', default="uniform")
+    components: tuple[GaussianSpec, ...] = key(
+        'The mixture\'s components, an array of tables `[[density.components]]` (kind = "gaussian-mixture").',
+        default=(),
+    )
 
     def make(self, env: Environment):
         """The :mod:`sim.geometry` density object on ``env``, or ``None`` for the uniform density.
@@ -230,10 +291,104 @@ class DensitySpec:
 class VideoSpec:
     """Video settings; ``speed`` is simulated seconds per second of video."""
 
-    enabled: bool = True
-    fps: int = 30
-    size: tuple[int, int] = (1280, 720)
-    speed: float = 1.0
+    enabled: bool = key("Render video.mp4 after the run.", default=True)
+    fps: int = key("Frames per second of the video.", "1/s", default=30)
+    size: tuple[int, int] = key("[width, height] in pixels, even numbers.", "pixels", default=(1280, 720))
+    speed: float = key("Simulated seconds per second of video.", default=1.0)
+
+
+def _auto(value):
+    return AUTO if value is None else value
+
+
+@dataclass(frozen=True)
+class WorldSpec:
+    """The MuJoCo world: robot bodies, walls and robot-wall contacts (``None`` is ``"auto"`` in the file).
+
+    The defaults are :class:`sim.world.MJCFOptions`'; every length left to
+    its default is relative to the map (and the starts), every time is in
+    seconds.
+
+    Examples
+    --------
+    >>> sq = Environment([(0, 0), (1, 0), (1, 1), (0, 1)])
+    >>> w = WorldSpec().resolved(sq, [(0.5, 0.5), (0.01, 0.5)], sim_dt=0.005)
+    >>> w["body_radius"], w["contact"], w["friction"], w["contact_timeconst"]
+    (0.005, 'point', 0.0, 0.01)
+    """
+
+    body_radius: float | None = key(
+        'Radius of a robot\'s body sphere; "auto": 0.006 · diam(A), lowered to half the smallest '
+        "distance from a start to ∂A, so no start is refused. The radius used is in metrics.json.",
+        "length",
+        default=DEFAULT_OPTIONS.robot_radius,
+    )
+    contact: str = key(
+        'What the walls stop: "point", the robot\'s centre x_i (it reaches ∂A, where the law projects '
+        'its command on the wall, eqs. 30-31; the body is only drawn), or "body", its body sphere '
+        "(x_i stays body_radius off ∂A).",
+        default=DEFAULT_OPTIONS.contact,
+    )
+    friction: float = key(
+        "Sliding friction coefficient of robot-wall contacts, >= 0. 0: frictionless, a robot pushed "
+        "into a wall slides along it at the projected speed (eq. 31).",
+        default=DEFAULT_OPTIONS.friction,
+    )
+    wall_height: float | None = key(
+        'Height of the walls; "auto": 0.05 · diam(A).', "length", default=DEFAULT_OPTIONS.wall_height
+    )
+    wall_thickness: float | None = key(
+        'Thickness of the wall pieces behind ∂A; "auto": 0.02 · diam(A).',
+        "length",
+        default=DEFAULT_OPTIONS.wall_thickness,
+    )
+    contact_timeconst: float | None = key(
+        'Time constant of robot-wall contacts (MuJoCo solref); "auto": 2 · sim_dt, MuJoCo\'s stability floor.',
+        "s",
+        default=DEFAULT_OPTIONS.contact_timeconst,
+    )
+    contact_dampratio: float = key(
+        "Damping ratio of robot-wall contacts (MuJoCo solref); 1 is critical.",
+        default=DEFAULT_OPTIONS.contact_dampratio,
+    )
+    contact_width: float | None = key(
+        'Penetration over which a contact stiffens (MuJoCo solimp width); "auto": 0.001 · diam(A).',
+        "length",
+        default=DEFAULT_OPTIONS.contact_width,
+    )
+
+    def options(self, sim_dt: float) -> MJCFOptions:
+        """The :class:`sim.world.MJCFOptions` of this table, with physics timestep ``sim_dt``."""
+        return dataclasses.replace(
+            DEFAULT_OPTIONS,
+            robot_radius=self.body_radius,
+            contact=self.contact,
+            friction=self.friction,
+            wall_height=self.wall_height,
+            wall_thickness=self.wall_thickness,
+            contact_timeconst=self.contact_timeconst,
+            contact_dampratio=self.contact_dampratio,
+            contact_width=self.contact_width,
+            timestep=sim_dt,
+        )
+
+    def resolved(self, env: Environment, positions, sim_dt: float) -> dict:
+        """Every setting as the world uses it, the defaults worked out for ``env`` and ``positions``."""
+        r = resolved(env, self.options(sim_dt), positions)
+        return {
+            "body_radius": r.robot_radius,
+            "contact": self.contact,
+            "friction": self.friction,
+            "wall_height": r.height,
+            "wall_thickness": r.thickness,
+            "contact_timeconst": r.timeconst,
+            "contact_dampratio": self.contact_dampratio,
+            "contact_width": r.width,
+        }
+
+    def table(self) -> dict:
+        """The ``[world]`` table of the file, ``"auto"`` for a default left to the map."""
+        return {f.name: _auto(getattr(self, f.name)) for f in dataclasses.fields(self)}
 
 
 @dataclass(frozen=True)
@@ -267,14 +422,17 @@ class Scenario:
     [0.15, inf]
     """
 
-    name: str
-    environment: Path
-    robots: RobotsSpec
-    controller: ControllerSpec
-    run: RunSpec
-    density: DensitySpec = DensitySpec()
-    video: VideoSpec = VideoSpec()
-    description: str = ""
+    name: str = key("The scenario's name: the run directory's prefix.")
+    environment: Path = key(
+        "The environment file (JSON, GeoJSON or WKT, see environment.md), relative to the scenario file."
+    )
+    robots: RobotsSpec = key("The swarm.")
+    controller: ControllerSpec = key("The control law.")
+    run: RunSpec = key("Simulated time, steps, seed and sensing.")
+    density: DensitySpec = key("The importance density φ of eq. (2).", default=DensitySpec())
+    video: VideoSpec = key("The video of the run.", default=VideoSpec())
+    world: WorldSpec = key("The MuJoCo world: robot bodies, walls and contacts.", default=WorldSpec())
+    description: str = key("Free text, shown by `python -m sim list`.", default="")
     source: Path | None = field(default=None, compare=False)
     env: Environment | None = field(default=None, compare=False, repr=False)
 

@@ -67,6 +67,7 @@ def to_dict(scenario: Scenario, environment: str | None = None) -> dict:
             "size": list(scenario.video.size),
             "speed": scenario.video.speed,
         },
+        "world": scenario.world.table(),
     }
 
 
