@@ -47,8 +47,15 @@ __all__ = [
     "with_overrides",
 ]
 
-ASSETS = Path(__file__).resolve().parents[3] / "assets"
-"""The bundled ``assets`` directory (scenarios, environments and sweep specs)."""
+def _assets() -> Path:
+    package = Path(__file__).resolve().parents[2]  # the sim package
+    installed = package / "assets"  # a wheel or sdist install: the package data of sim.assets
+    return installed if installed.is_dir() else package.parent / "assets"  # a checkout
+
+
+ASSETS = _assets()
+"""The bundled ``assets`` directory (scenarios, environments and sweep specs): ``sim/assets`` in an
+installed package, ``assets/`` at the top of a checkout (also what an editable install uses)."""
 
 DEFAULT_SCENARIO = "study1"
 """The scenario ``python -m sim run`` uses without an argument: the paper's simulation study 1."""
