@@ -425,7 +425,12 @@ class World:
         reach = res.margin + res.thickness
         for i, p in enumerate(x):
             if np.isfinite(p).all() and not self.env.contains(p) and self.env.boundary_distance(p) <= reach:
-                self.data.qpos[self._qadr[i]] = hold_on_boundary(self.env, p)
+                q = hold_on_boundary(self.env, p)
+                self.data.qpos[self._qadr[i]] = q
+                # and, as a hard wall would, stop its motion out of A (the tangential part is kept)
+                out = (p - q) / math.hypot(*(p - q))
+                v = self.data.qvel[self._vadr[i]]
+                self.data.qvel[self._vadr[i]] = v - max(0.0, float(v @ out)) * out
 
     @property
     def body_radius(self) -> float:

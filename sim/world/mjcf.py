@@ -56,8 +56,10 @@ What the walls stop (``contact``):
 Robot-wall contacts are frictionless by default (``friction = 0``, normal
 contact only), so a wall removes the normal part of a robot's velocity and
 keeps the tangential part: the projection of eq. (31).  Every length of a
-contact (the solver's impedance width, the probe) is relative to diam(A), and
-its time constant is in seconds, so a map in any length unit behaves the same.
+contact (the solver's impedance width, the probe, the collision and solver
+tolerances) is relative to diam(A), and its time constant is in seconds, so a
+map in any length unit behaves the same: scaled by a power of two, a run is
+bit-identical.
 
 Names (looked up by the world, the ray caster and the renderer): bodies
 ``robot{i}``, joints ``robot{i}_x`` / ``robot{i}_y``, actuators
@@ -118,6 +120,14 @@ BODY_CLEARANCE = 0.5
 POINT_PROBE = 1e-6
 """Times diam(A): the radius of a point robot's contact probe, below the ray faces' default margin
 (1e-5 · diam(A)), so the probe meets the wall pieces only after x_i has reached ∂A."""
+
+CCD_TOLERANCE = 1e-6
+"""Times diam(A): the convex collision's tolerance (MuJoCo's ccd_tolerance, 1e-6 for a map of diameter 1)."""
+
+SOLVER_TOLERANCE = 1e-8
+"""Times diam(A)²: the constraint solver's tolerance (MuJoCo's 1e-8 for a map of diameter 1).  The
+solver compares it with a cost in (length/s²)² per unit mass, so a fixed value would stop the
+iterations at a different relative precision on every scale."""
 
 IMPEDANCE_WIDTH = 1e-3
 """Times diam(A): the default penetration over which a contact stiffens (MuJoCo's solimp width;
@@ -557,7 +567,8 @@ def build(env: Environment, positions=(), radii=(), *, options: MJCFOptions = DE
     lines = [
         f"<mujoco model={quoteattr('viscov-' + env.name)}>",
         '  <compiler angle="radian" autolimits="true"/>',
-        f'  <option timestep="{_f(options.timestep)}" integrator="implicitfast" gravity="0 0 -9.81"/>',
+        f'  <option timestep="{_f(options.timestep)}" integrator="implicitfast" gravity="0 0 -9.81" '
+        f'ccd_tolerance="{_f(CCD_TOLERANCE * diam)}" tolerance="{_f(SOLVER_TOLERANCE * diam * diam)}"/>',
         f'  <statistic center="{_v((cx, cy, 0))}" extent="{_f(diam)}"/>',
         "  <visual>",
         f'    <global offwidth="{options.offwidth}" offheight="{options.offheight}"/>',
