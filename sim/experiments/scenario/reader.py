@@ -47,6 +47,7 @@ __all__ = [
     "with_overrides",
 ]
 
+
 def _assets() -> Path:
     package = Path(__file__).resolve().parents[2]  # the sim package
     installed = package / "assets"  # a wheel or sdist install: the package data of sim.assets
