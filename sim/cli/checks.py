@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from sim.cli.common import nonneg_int, positive_int
+from sim.cli.common import UNITS_NOTE, nonneg_int, positive_int
 from sim.experiments import bench
 from sim.geometry import Environment
 from sim.viz import render
@@ -21,6 +21,7 @@ def add_commands(sub) -> None:
         help="MuJoCo ray casts vs analytic visibility; JSON report",
         description="Compare MuJoCo ray casts with the analytic visibility polygons at random points of "
         "an environment; print a JSON report.  Exit code 1 if the check fails.",
+        epilog=f"{UNITS_NOTE} The file formats are in docs/environment.md.",
     )
     x.add_argument("env_file", type=Path, help="environment file (.json, .geojson or .wkt)")
     x.add_argument("--points", type=positive_int, default=200, help="query points (default: 200)")

@@ -12,9 +12,24 @@ import sys
 from sim.experiments.scenario import parse_size
 from sim.io import TOMLDecodeError, loads_toml
 
-__all__ = ["PROG", "assignment", "nonneg_int", "positive_float", "positive_int", "say", "video_size"]
+__all__ = [
+    "PROG",
+    "UNITS_NOTE",
+    "assignment",
+    "nonneg_int",
+    "positive_float",
+    "positive_int",
+    "say",
+    "video_size",
+]
 
 PROG = "viscov"
+
+UNITS_NOTE = (
+    "Lengths are in the environment's own unit (any: metres, millimetres, ...), times in seconds; "
+    "no default carries a length."
+)
+"""The units line of the help of every command that reads scenario or environment files."""
 
 
 def say(message: str) -> None:

@@ -23,7 +23,16 @@ import argparse
 import json
 from pathlib import Path
 
-from sim.cli.common import PROG, assignment, nonneg_int, positive_float, positive_int, say, video_size
+from sim.cli.common import (
+    PROG,
+    UNITS_NOTE,
+    assignment,
+    nonneg_int,
+    positive_float,
+    positive_int,
+    say,
+    video_size,
+)
 from sim.errors import UsageError
 from sim.experiments.run import default_out_dir, load_run, run_scenario
 from sim.experiments.scenario import DEFAULT_SCENARIO, catalogue, load_scenario, with_overrides
@@ -40,6 +49,7 @@ def add_commands(sub) -> None:
         help="simulate a scenario and write a run directory",
         description="Simulate a scenario and write its run directory: scenario.toml, environment.json, "
         "model.xml, trajectory.npz, metrics.json, plots/ and video.mp4.",
+        epilog=f"{UNITS_NOTE} Every scenario key, with its default and unit, is in docs/scenario.md.",
     )
     r.add_argument(
         "scenario",
@@ -47,17 +57,27 @@ def add_commands(sub) -> None:
         default=None,
         help=f"scenario file or bundled name (default: {DEFAULT_SCENARIO})",
     )
-    r.add_argument("--out", type=Path, default=None, help="run directory (default: runs/NAME-TIMESTAMP)")
+    r.add_argument(
+        "--out", type=Path, default=None, metavar="DIR", help="run directory (default: runs/NAME-TIMESTAMP)"
+    )
     r.add_argument(
         "--video",
         action=argparse.BooleanOptionalAction,
         default=None,
         help="render video.mp4 (default: the scenario's video.enabled)",
     )
-    r.add_argument("--seed", type=nonneg_int, default=None, help="override run.seed")
-    r.add_argument("--fps", type=positive_int, default=None, help="override video.fps")
-    r.add_argument("--size", type=video_size, default=None, help="override video.size, e.g. 1280x720")
-    r.add_argument("--duration", type=positive_float, default=None, help="override run.duration (s)")
+    r.add_argument("--seed", type=nonneg_int, default=None, metavar="N", help="override run.seed")
+    r.add_argument("--fps", type=positive_int, default=None, metavar="N", help="override video.fps")
+    r.add_argument(
+        "--size", type=video_size, default=None, metavar="WxH", help="override video.size, e.g. 1280x720"
+    )
+    r.add_argument(
+        "--duration",
+        type=positive_float,
+        default=None,
+        metavar="SECONDS",
+        help="override run.duration (simulated seconds)",
+    )
     r.add_argument(
         "--set",
         dest="overrides",
@@ -65,7 +85,8 @@ def add_commands(sub) -> None:
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="override any scenario key (VALUE in TOML), e.g. --set robots.radii_scale=0.7; repeatable",
+        help="override any scenario key (VALUE in TOML), e.g. --set robots.radii_scale=0.7 or "
+        "--set world.friction=0.5; repeatable",
     )
     r.add_argument(
         "--force", action="store_true", help="replace the run files in an existing, non-empty --out directory"

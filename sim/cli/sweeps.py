@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from sim.cli.common import PROG, positive_int, say
+from sim.cli.common import PROG, UNITS_NOTE, positive_int, say
 from sim.experiments.reproduction import DEFAULT_OUT, reproduce
 from sim.experiments.sweep import load_spec, run_sweep
 from sim.io import Progress
@@ -37,9 +37,12 @@ def add_commands(sub) -> None:
         "sweep",
         help="parameter sweeps over a scenario",
         description="Run a grid of scenario overrides x seeds; finished runs are kept and skipped.",
+        epilog=f"{UNITS_NOTE} Every key of a spec is in docs/sweep.md.",
     )
     s.add_argument("spec", type=Path, help="the sweep spec (TOML)")
-    s.add_argument("--out", type=Path, default=None, help="output directory (default: sweeps/NAME)")
+    s.add_argument(
+        "--out", type=Path, default=None, metavar="DIR", help="output directory (default: sweeps/NAME)"
+    )
     _executor_options(s)
     s.set_defaults(handler=sweep)
 
@@ -49,7 +52,13 @@ def add_commands(sub) -> None:
         description="Reproduce the paper's Section 4 (studies 1-5, Fig. 19, Table 1) and write "
         "report.md and report.json with every claim next to our number.",
     )
-    r.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output directory (default: {DEFAULT_OUT})")
+    r.add_argument(
+        "--out",
+        type=Path,
+        default=DEFAULT_OUT,
+        metavar="DIR",
+        help=f"output directory (default: {DEFAULT_OUT})",
+    )
     r.add_argument(
         "--quick", action="store_true", help="the CI variant: shorter runs, coarser k grid, no probe runs"
     )
