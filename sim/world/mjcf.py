@@ -38,33 +38,18 @@ cross-check catches walls in the wrong place.
 
 Robots and contacts
 -------------------
-Each robot is a body on two slide joints.  The body stands at its start
-position and each joint's reference is the start coordinate, so ``qpos0``
-is the start configuration (a viewer opens on it) and ``qpos`` is the world
-position x_i itself; the keyframe ``initial`` holds the same state.
-
-What the walls stop (``contact``):
-
-* ``"point"`` (the default): the paper's robot is a point x_i ∈ A, with
-  ∂A part of A.  The walls stop a probe sphere at x_i (radius
-  :data:`POINT_PROBE` · diam(A), smaller than the ray faces' margin), so x_i
-  can reach ∂A; the world (:mod:`sim.world.loop`) then holds it on ∂A, where
-  the law's own boundary branch (eqs. 30-31) runs.  The body sphere of radius
-  ``robot_radius`` is drawn, and does not collide.
-* ``"body"``: the body sphere collides, and x_i stays ``robot_radius`` off ∂A.
-
-Robot-wall contacts are frictionless by default (``friction = 0``, normal
-contact only), so a wall removes the normal part of a robot's velocity and
-keeps the tangential part: the projection of eq. (31).  Every length of a
-contact (the solver's impedance width, the probe, the collision and solver
-tolerances) is relative to diam(A), and its time constant is in seconds, so a
-map in any length unit behaves the same: scaled by a power of two, a run is
+The robots' bodies, their point probes and the robot-wall contacts are built
+by :mod:`sim.world.robots` (what the walls stop, ``contact``; the default body
+radius).  Every length of a contact and of the collision and solver
+tolerances is relative to diam(A) and every time is in seconds, so a map in
+any length unit behaves the same: scaled by a power of two, a run is
 bit-identical.
 
 Names (looked up by the world, the ray caster and the renderer): bodies
 ``robot{i}``, joints ``robot{i}_x`` / ``robot{i}_y``, actuators
 ``robot{i}_vx`` / ``robot{i}_vy``, sites ``robot{i}_sensor``, geoms
-``robot{i}``, ``face{k}`` (edge k of ``Environment.edges``), ``wall{p}``,
+``robot{i}`` (and ``robot{i}_probe`` for a point robot), ``face{k}`` (edge k of
+``Environment.edges``), ``wall{p}``,
 ``floor``; camera ``top``; keyframe ``initial``.
 """
 
@@ -82,6 +67,19 @@ from sim.errors import InvalidParameter, InvalidRobots
 from sim.geometry import Environment
 from sim.geometry.arcs import signed_area
 from sim.world.colours import robot_colors
+from sim.world.robots import (
+    BODY_CLEARANCE,
+    BODY_FRACTION,
+    CONTACTS,
+    GROUP_ROBOTS,
+    IMPEDANCE_WIDTH,
+    POINT_PROBE,
+    contact_attributes,
+    default_body_radius,
+    robot_lines,
+    xml_number,
+    xml_numbers,
+)
 
 __all__ = [
     "BODY_CLEARANCE",
@@ -103,24 +101,6 @@ __all__ = [
 GROUP_WALLS = 1
 """Geom group of the walls (faces and pieces); ray casts see this group only."""
 GROUP_FACES = GROUP_WALLS
-GROUP_ROBOTS = 2
-"""Geom group of the robot bodies."""
-GROUP_PROBES = 3
-"""Geom group of the point robots' contact probes (not drawn: MuJoCo shows groups 0-2 by default)."""
-
-CONTACTS = ("point", "body")
-"""What the walls stop: the robot's centre x_i (it reaches ∂A), or its body sphere."""
-
-BODY_FRACTION = 0.006
-"""The default body radius, times diam(A), when every start is clear of the walls by twice that."""
-
-BODY_CLEARANCE = 0.5
-"""The default body radius is at most this fraction of the smallest distance from a start to ∂A."""
-
-POINT_PROBE = 1e-6
-"""Times diam(A): the radius of a point robot's contact probe, below the ray faces' default margin
-(1e-5 · diam(A)), so the probe meets the wall pieces only after x_i has reached ∂A."""
-
 CCD_TOLERANCE = 1e-6
 """Times diam(A): the convex collision's tolerance (MuJoCo's ccd_tolerance, 1e-6 for a map of diameter 1)."""
 
@@ -129,14 +109,9 @@ SOLVER_TOLERANCE = 1e-8
 solver compares it with a cost in (length/s²)² per unit mass, so a fixed value would stop the
 iterations at a different relative precision on every scale."""
 
-IMPEDANCE_WIDTH = 1e-3
-"""Times diam(A): the default penetration over which a contact stiffens (MuJoCo's solimp width;
-MuJoCo's own default, 0.001, is this for a map of diameter 1)."""
-
 # contype/conaffinity bits: a robot (type 2, affinity 1) touches a wall (type 1, affinity 2) because
 # 2 & 2 != 0, but never another robot (2 & 1 == 0 both ways).
 _WALL_CONTYPE, _WALL_CONAFFINITY = 1, 2
-_ROBOT_CONTYPE, _ROBOT_CONAFFINITY = 2, 1
 
 _RAY_SURFACES = ("plane", "mesh")
 
@@ -279,31 +254,6 @@ class _Resolved:
     timeconst: float
     width: float = 0.0
     probe: float = 0.0
-
-
-def default_body_radius(env: Environment, positions=()) -> float:
-    """The body radius used when none is given: a fraction of diam(A) that fits every start.
-
-    :data:`BODY_FRACTION` · diam(A), lowered to :data:`BODY_CLEARANCE` times the
-    smallest distance from a start to ∂A, so that no start that lies in A is
-    refused for its body (a start on ∂A itself is a point robot's start, see
-    ``contact``; it does not lower the radius).  A length relative to the map.
-
-    Examples
-    --------
-    >>> env = Environment([(0, 0), (12, 0), (12, 4), (0, 4)])
-    >>> round(default_body_radius(env) / env.diameter, 6)
-    0.006
-    >>> default_body_radius(env, [(6.0, 2.0), (0.0139, 2.0)])  # half of the 0.0139 clearance
-    0.00695
-    """
-    radius = BODY_FRACTION * env.diameter
-    for p in np.asarray(positions, dtype=float).reshape(-1, 2):
-        if env.contains(p):
-            d = env.boundary_distance(p)
-            if d > 0:
-                radius = min(radius, BODY_CLEARANCE * d)
-    return radius
 
 
 def resolved(env: Environment, options: MJCFOptions = DEFAULT_OPTIONS, positions=()) -> _Resolved:
@@ -513,13 +463,7 @@ def _faces(env: Environment, res: _Resolved):
     return out
 
 
-def _f(x) -> str:
-    # repr round-trips a float64 exactly through MuJoCo's parser
-    return repr(float(x))
-
-
-def _v(values) -> str:
-    return " ".join(_f(v) for v in np.asarray(values, dtype=float).ravel())
+_f, _v = xml_number, xml_numbers
 
 
 def build(env: Environment, positions=(), radii=(), *, options: MJCFOptions = DEFAULT_OPTIONS) -> str:
@@ -562,7 +506,7 @@ def build(env: Environment, positions=(), radii=(), *, options: MJCFOptions = DE
     cam_z = 1.08 * max(half_h, half_w / aspect) / tan_half + res.height
     diam = env.diameter
     wall_rgba = "0.42 0.43 0.47 1"
-    contact = _contact_attributes(res, options)
+    contact = contact_attributes(res.timeconst, options.contact_dampratio, res.width, options.friction)
 
     lines = [
         f"<mujoco model={quoteattr('viscov-' + env.name)}>",
@@ -611,7 +555,16 @@ def build(env: Environment, positions=(), radii=(), *, options: MJCFOptions = DE
                 'contype="0" conaffinity="0"/>'
             )
         lines.append("    </body>")
-    lines += _robot_lines(x, colours, res, options, contact)
+    lines += robot_lines(
+        x,
+        colours,
+        radius=res.robot_radius,
+        probe=res.probe,
+        sensor_height=res.sensor_height,
+        mass=options.robot_mass,
+        point=options.contact == "point",
+        contact=contact,
+    )
     lines.append("  </worldbody>")
     if len(x):
         lines.append("  <actuator>")
@@ -628,52 +581,6 @@ def build(env: Environment, positions=(), radii=(), *, options: MJCFOptions = DE
         ]
     lines.append("</mujoco>")
     return "\n".join(lines) + "\n"
-
-
-def _contact_attributes(res: _Resolved, options: MJCFOptions) -> str:
-    """The contact attributes every colliding geom carries (walls and robots: a contact mixes the two)."""
-    if options.friction > 0:
-        # MuJoCo's torsional and rolling coefficients, for a contact with tangential friction
-        friction = f'condim="3" friction="{_f(options.friction)} 0.005 0.0001"'
-    else:
-        friction = 'condim="1" friction="0 0 0"'
-    solref = f'solref="{_f(res.timeconst)} {_f(options.contact_dampratio)}"'
-    # MuJoCo's default impedance curve, with its width (a length) relative to the map
-    return f'{solref} solimp="0.9 0.95 {_f(res.width)} 0.5 2" {friction}'
-
-
-def _robot_lines(x, colours, res: _Resolved, options: MJCFOptions, contact: str) -> list[str]:
-    """One body per robot at its start, slide joints referenced there (qpos0 = the start), sensor site."""
-    z_body = res.robot_radius * 1.05
-    point = options.contact == "point"
-    lines = []
-    for i, rgba in enumerate(colours):
-        p = x[i]
-        body = (
-            f'      <geom name="robot{i}" type="sphere" size="{_f(res.robot_radius)}" '
-            f'mass="{_f(options.robot_mass)}" rgba="{_v(rgba)}" group="{GROUP_ROBOTS}" '
-        )
-        if point:
-            # the drawn body does not collide; the probe at x_i does, so x_i itself meets ∂A
-            body += 'contype="0" conaffinity="0"/>'
-            probe = (
-                f'      <geom name="robot{i}_probe" type="sphere" size="{_f(res.probe)}" mass="0" '
-                f'rgba="0 0 0 0" group="{GROUP_PROBES}" contype="{_ROBOT_CONTYPE}" '
-                f'conaffinity="{_ROBOT_CONAFFINITY}" {contact}/>'
-            )
-        else:
-            body += f'contype="{_ROBOT_CONTYPE}" conaffinity="{_ROBOT_CONAFFINITY}" {contact}/>'
-        lines += [
-            f'    <body name="robot{i}" pos="{_v((p[0], p[1], z_body))}">',
-            f'      <joint name="robot{i}_x" type="slide" axis="1 0 0" ref="{_f(p[0])}"/>',
-            f'      <joint name="robot{i}_y" type="slide" axis="0 1 0" ref="{_f(p[1])}"/>',
-            body,
-            *([probe] if point else []),
-            f'      <site name="robot{i}_sensor" pos="0 0 {_f(res.sensor_height - z_body)}" '
-            f'size="{_f(res.robot_radius / 3)}" rgba="{_v(rgba)}" group="{GROUP_ROBOTS}"/>',
-            "    </body>",
-        ]
-    return lines
 
 
 def _extrude(piece: np.ndarray, height: float):
