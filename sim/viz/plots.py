@@ -35,6 +35,7 @@ __all__ = [
     "CoverageCurve",
     "compare_runs",
     "coverage_figure",
+    "length_units",
     "save_figure",
     "states_figure",
     "write_run_plots",
@@ -147,6 +148,19 @@ def _path_of(geom):
     return MPath(np.concatenate(verts), np.concatenate(codes).astype(np.uint8))
 
 
+def length_units(env) -> str | None:
+    """The length unit ``env`` names (its ``units``), or ``None`` when its coordinates have no unit.
+
+    Examples
+    --------
+    >>> from sim.geometry import Environment
+    >>> print(length_units(Environment([(0, 0), (1, 0), (1, 1)])))  # the paper's unit-free studies
+    None
+    """
+    units = getattr(env, "units", None)
+    return str(units) if units else None
+
+
 def _draw_env(ax, env):
     from matplotlib.patches import Polygon as MPolygon  # lazy: matplotlib loads only when a figure is drawn
 
@@ -158,7 +172,14 @@ def _draw_env(ax, env):
     ax.set_xlim(xmin - pad, xmax + pad)
     ax.set_ylim(ymin - pad, ymax + pad)
     ax.set_aspect("equal")
-    ax.set_axis_off()
+    units = length_units(env)
+    if units is None:
+        ax.set_axis_off()
+    else:
+        # coordinates in a named unit: keep the axes, labelled with it
+        ax.set_xlabel(f"x ({units})")
+        ax.set_ylabel(f"y ({units})")
+        ax.tick_params(labelsize="small")
 
 
 def _draw_regions(ax, polygons, colors, *, fill: bool, alpha: float, lw: float, zorder: int):

@@ -22,8 +22,18 @@ from sim.errors import InvalidParameter
 from sim.io import atomic_path
 from sim.viz.cellworker import geometry_pool
 from sim.viz.frames import FrameRenderer, Overlay, RenderStyle
+from sim.viz.plots import length_units
 
-__all__ = ["PREFETCH", "RenderStats", "frame_indices", "render_plan", "render_video", "video_writer"]
+__all__ = [
+    "PREFETCH",
+    "RenderStats",
+    "frame_indices",
+    "render_plan",
+    "render_video",
+    "stamp_label",
+    "text_patch",
+    "video_writer",
+]
 
 PREFETCH = 8
 """Frames whose cells :func:`render_video` computes ahead of the one being rendered."""
@@ -232,6 +242,46 @@ def render_video(
     return stats
 
 
+def text_patch(text: str, height: int) -> np.ndarray:
+    """``text`` rasterised once, dark on transparent, as an (h, w, 4) float array in [0, 1].
+
+    Examples
+    --------
+    >>> patch = text_patch("lengths in m", 20)
+    >>> patch.shape[0], patch.shape[2], bool(patch[..., 3].max() > 0.5)
+    (20, 4, True)
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg  # lazy: matplotlib only for a label
+    from matplotlib.figure import Figure
+
+    dpi = 100
+    width = max(4 * height, int(0.7 * height * len(text)) + height)
+    fig = Figure(figsize=(width / dpi, height / dpi), dpi=dpi)
+    fig.patch.set_alpha(0.0)
+    fig.text(0.5 * height / width, 0.5, text, va="center", ha="left", fontsize=0.5 * height * 72 / dpi)
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    return np.asarray(canvas.buffer_rgba(), dtype=float) / 255.0
+
+
+def stamp_label(image: np.ndarray, patch: np.ndarray) -> np.ndarray:
+    """``image`` (H, W, 3) uint8 with ``patch`` alpha-blended into its bottom-left corner.
+
+    Examples
+    --------
+    >>> img = np.full((40, 120, 3), 255, dtype=np.uint8)
+    >>> out = stamp_label(img, text_patch("m", 20))
+    >>> bool(out[20:, :80].min() < 128), bool((out[:20] == 255).all())
+    (True, True)
+    """
+    h, w = min(patch.shape[0], image.shape[0]), min(patch.shape[1], image.shape[1])
+    out = np.array(image, copy=True)
+    a = patch[:h, :w, 3:4]
+    region = out[-h:, :w].astype(float)
+    out[-h:, :w] = np.round(region * (1 - a) + 255.0 * patch[:h, :w, :3] * a).astype(np.uint8)
+    return out
+
+
 def _encode(fr: FrameRenderer, plan: list, pool, writer, stats: RenderStats, progress) -> None:
     """Render (or repeat) and encode the frames of ``plan``, ``PREFETCH`` frames' cells requested ahead."""
     todo = iter([k for k in plan if k is not None])
@@ -246,6 +296,9 @@ def _encode(fr: FrameRenderer, plan: list, pool, writer, stats: RenderStats, pro
 
     img = None
     total_geoms = 0
+    units = length_units(fr.recording.env)
+    # the coordinates' unit, in the corner of every frame
+    label = None if units is None else text_patch(f"lengths in {units}", max(16, fr.size[1] // 30))
     refill()
     for f, k in enumerate(plan):
         t0 = time.perf_counter()
@@ -254,6 +307,8 @@ def _encode(fr: FrameRenderer, plan: list, pool, writer, stats: RenderStats, pro
             refill()
             t1 = time.perf_counter()
             img = fr.render(k, prepared)
+            if label is not None:
+                img = stamp_label(img, label)
             stats.rendered += 1
             total_geoms += fr.last_geoms
         else:
