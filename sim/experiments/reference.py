@@ -71,7 +71,7 @@ _TABLES = (
     ("video", schema.VideoSpec, "The video `python -m sim run` renders."),
 )
 
-_UNITS_KEY = "units" in {f.name for f in dataclasses.fields(Environment)}
+_UNITS_KEY = hasattr(Environment, "units") or "units" in {f.name for f in dataclasses.fields(Environment)}
 """Whether environments carry a ``units`` name (then their files accept the key)."""
 
 ENVIRONMENT_KEYS = {
