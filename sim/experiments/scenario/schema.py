@@ -230,8 +230,8 @@ class RunSpec:
     )
     ctrl_dt: float = key(
         "Control period: u_i is computed from fresh sensing every ctrl_dt and held in between; an "
-        "integer multiple of sim_dt. With the default gain (1/s) a step moves a robot by "
-        "gain·ctrl_dt = 5 % of the way its gradient points, at every scale.",
+        "integer multiple of sim_dt. With the default gain (1/s) a period moves a robot by "
+        "gain·ctrl_dt = 0.05 times the covered area's gradient (a length), at every scale.",
         "s",
         default=WorldConfig.ctrl_dt,
     )
