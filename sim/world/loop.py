@@ -16,10 +16,11 @@ One control step (:meth:`World.step`), every ``ctrl_dt`` seconds:
 
 Nothing draws or sleeps.  The controller's velocity is exactly what the law
 gives; the walls keep the robots in A through contacts.  A point robot on ∂A
-is on ∂A for its sensing too, so the law's boundary branch (eqs. 30-31)
-projects its command onto the wall; a command that still points into a wall
-is projected by the frictionless contact itself, which keeps the tangential
-part of the velocity.  The same scenario
+is on ∂A for its analytic sensing too, so the law's boundary branch (eqs.
+30-31) projects its command onto the wall; a command that still points into a
+wall (or one computed from a ray-cast polygon, which does not mark x_i as on
+∂A) is projected by the frictionless contact itself, which keeps the
+tangential part of the velocity.  The same scenario
 and seed give bit-identical trajectories (MuJoCo is deterministic on one
 thread, the laws are pure functions, and the only random choice, the phase
 of each robot's ray fan, comes from ``seed``).
