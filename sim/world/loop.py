@@ -10,9 +10,11 @@ One control step (:meth:`World.step`), every ``ctrl_dt`` seconds:
 4. call the controller on each view, u_i = controller(view_i);
 5. write u_i as the ctrl of robot i's two velocity actuators;
 6. step the physics ``n_substeps = ctrl_dt / sim_dt`` times;
-7. point robots (``contact = "point"``, the default) that a wall contact let
-   pass ∂A by its penetration depth are put back on ∂A, at the nearest point
-   (:func:`hold_on_boundary`): the walls are hard for x_i, as A is closed.
+   after each of them, point robots (``contact = "point"``, the default) that a
+   wall contact let pass ∂A by its penetration depth are put back on ∂A, at the
+   nearest point (:func:`hold_on_boundary`), their motion out of A stopped: the
+   walls are hard for x_i, as A is closed, and a robot is never more than one
+   physics step's travel past ∂A.
 
 Nothing draws or sleeps.  The controller's velocity is exactly what the law
 gives; the walls keep the robots in A through contacts.  A point robot on ∂A
@@ -41,9 +43,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import shapely
 
 from controllers.base import local_view
-from sim.errors import InvalidParameter, InvalidRobots, WorldError
+from sim.errors import InvalidInput, InvalidParameter, InvalidRobots, WorldError
 from sim.geometry import Density, Environment, cells, coverage, max_coverage
 from sim.geometry.visibility import visibility
 from sim.io import atomic_write_text
@@ -84,9 +87,10 @@ def hold_on_boundary(env: Environment, point) -> np.ndarray:
     """The point of ∂A nearest to ``point`` (a point just outside A), as a point of A.
 
     The foot of the perpendicular on the nearest edge; if round-off puts it a
-    hair outside A it is nudged inward along that edge's normal by at most
-    ten :data:`HOLD_SLACK` steps, so it stays on ∂A as the visibility sweep
-    sees it.
+    hair outside A, or where the visibility sweep cannot resolve it (a foot
+    within round-off of an oblique edge, about 3 in 1000 on the catalogue's
+    zigzag), it is nudged inward along that edge's normal by at most ten
+    :data:`HOLD_SLACK` steps, so it stays on ∂A as the visibility sweep sees it.
 
     Examples
     --------
@@ -103,14 +107,22 @@ def hold_on_boundary(env: Environment, point) -> np.ndarray:
     feet = a + t[:, None] * ab
     k = int(np.argmin(np.hypot(*(feet - p).T)))
     q = feet[k]
-    if env.contains(q):
-        return q
     inward = np.array([-ab[k, 1], ab[k, 0]]) / math.hypot(*ab[k])  # A lies left of every edge
     step = HOLD_SLACK * (float(np.abs(env.vertices).max()) + env.diameter)
-    for m in range(1, 11):
-        if env.contains(q + m * step * inward):
-            return q + m * step * inward
+    for m in range(11):
+        c = q + m * step * inward if m else q
+        if env.contains(c) and _sweepable(env, c):
+            return c
     raise WorldError(f"no point of {env.name!r} within {10 * step:.3g} of the foot {q.tolist()} on ∂A")
+
+
+def _sweepable(env: Environment, point) -> bool:
+    """Whether the visibility sweep resolves ``point`` (a point of A on, or next to, ∂A)."""
+    try:
+        visibility(env, point)
+    except InvalidInput:
+        return False
+    return True
 
 
 def substeps(sim_dt: float, ctrl_dt: float) -> int:
@@ -398,14 +410,15 @@ class World:
         t2 = time.perf_counter()
         self.data.ctrl[self._act] = u
         before = [w.number for w in self.data.warning]
+        hold = self.options.contact == "point"
         for _ in range(self.config.n_substeps):
             mujoco.mj_step(self.model, self.data)
+            if hold:
+                self._hold_point_robots()
         t3 = time.perf_counter()
         for k, w in enumerate(self.data.warning):
             if w.number > before[k]:
                 self._first_warning.setdefault(mujoco.mjtWarning(k).name, self.time)
-        if self.options.contact == "point":
-            self._hold_point_robots()
         self.steps += 1
         tm = self.timing
         tm.sense += t1 - t0
@@ -422,10 +435,14 @@ class World:
         where it is, for the next step's check to report.
         """
         x = self.positions
+        outside = ~shapely.intersects_xy(self.env.polygon, x[:, 0], x[:, 1])  # one call for all robots
+        if not outside.any():
+            return
         res = resolved(self.env, self.options)
         reach = res.margin + res.thickness
-        for i, p in enumerate(x):
-            if np.isfinite(p).all() and not self.env.contains(p) and self.env.boundary_distance(p) <= reach:
+        for i in np.flatnonzero(outside):
+            p = x[i]
+            if np.isfinite(p).all() and self.env.boundary_distance(p) <= reach:
                 q = hold_on_boundary(self.env, p)
                 self.data.qpos[self._qadr[i]] = q
                 # and, as a hard wall would, stop its motion out of A (the tangential part is kept)

@@ -19,6 +19,7 @@ from sim.experiments.scenario import ASSETS, load_scenario, with_overrides
 from sim.geometry import Environment
 from sim.geometry.visibility import visibility
 from sim.world import MJCFOptions, World, WorldConfig, default_body_radius, hold_on_boundary
+from tests.support.catalogue import environment
 
 STUDY5 = json.loads((ASSETS / "environments" / "study5.json").read_text())["outer"]
 
@@ -144,18 +145,20 @@ def test_a_point_robot_may_start_on_the_boundary():
         )
 
 
-def test_hold_on_boundary_gives_a_point_of_A_on_the_boundary():
-    env = Environment(np.array(STUDY5) * 40.0)
+@pytest.mark.parametrize("name", ["study5x40", "zigzag", "star"])
+def test_hold_on_boundary_gives_a_point_of_A_on_the_boundary(name):
+    """Feet of perpendiculars from points just outside every edge: in A, on ∂A for the visibility
+    sweep (which failed on 12 of 4100 raw feet on zigzag's oblique edges), within its tolerance."""
+    env = Environment(np.array(STUDY5) * 40.0) if name == "study5x40" else environment(name)
     rng = np.random.default_rng(3)
     for a, b in env.edges:
-        t = rng.uniform(0.05, 0.95)
         d = b - a
         outward = np.array([d[1], -d[0]]) / math.hypot(*d)  # A lies left of every edge
-        p = a + t * d + 1e-7 * env.diameter * outward
-        q = hold_on_boundary(env, p)
-        assert env.contains(q)
-        assert env.boundary_distance(q) <= 1e-14 * (np.abs(env.vertices).max() + env.diameter)
-        assert visibility(env, q).boundary is not None  # the sweep sees it on ∂A
+        for t in rng.uniform(0.01, 0.99, 40):
+            q = hold_on_boundary(env, a + t * d + 1e-5 * env.diameter * outward)
+            assert env.contains(q)
+            assert env.boundary_distance(q) <= 1e-14 * (np.abs(env.vertices).max() + env.diameter)
+            assert visibility(env, q).boundary is not None  # the sweep sees it on ∂A
 
 
 # -- no length in the world ----------------------------------------------------------------------------

@@ -88,8 +88,10 @@ def test_one_second_of_random_commands_keeps_robots_in_A_without_warnings(case, 
                 # body radius bounds it with room to spare, and the body never reaches the far side
                 assert d >= 0.5 * rho, (i, q)
     assert world.warnings == ()
-    # a point robot pushed into a wall is held on ∂A, where its own sensing sees it
+    # a point robot pushed into a wall is held on ∂A (after every physics step, so its probe's contact
+    # is undone before a control step ends), where its own sensing sees it
     assert on_boundary == (contact == "point")
+    touched |= on_boundary
     assert touched, "no robot reached a wall: the test did not exercise the walls"
     assert world.time == pytest.approx(1.0, abs=1e-12)
 
