@@ -38,7 +38,8 @@ VP_i, so the segment x_i → p_i lies in A).  Then
 the continuous-time Lloyd law (gain in 1/s: the fraction of the way to the
 target closed per second).  Stopping: u_i = 0 once ‖p_i − x_i‖ ≤
 ``stop_distance``, so a robot at its (projected) centroid stands still instead
-of dithering about it.  For the uniform density c_i is the polygon's centroid;
+of dithering about it; by default :data:`STOP_FRACTION` · diam(A), read from the
+view's R_∞ = 2 diam(A), so the law carries no length.  For the uniform density c_i is the polygon's centroid;
 for another φ it is ∫ q φ / ∫ φ over a constrained Delaunay triangulation of
 V_i⁰, with a 7-point degree-5 rule per triangle.
 
@@ -68,7 +69,17 @@ from controllers.base import LocalView, check_gains, check_view, limit_speed, pr
 from sim.errors import InvalidParameter
 from sim.geometry.union import Density
 
-__all__ = ["VisibilityVoronoiLloydController", "centroid_target", "voronoi_cell", "voronoi_component"]
+__all__ = [
+    "STOP_FRACTION",
+    "VisibilityVoronoiLloydController",
+    "centroid_target",
+    "voronoi_cell",
+    "voronoi_component",
+]
+
+STOP_FRACTION = 2.5e-4
+"""Times diam(A): the default ``stop_distance``; on the study-5 map (diam 3.91) it is 9.8e-4, close
+to the absolute 1e-3 the bundled sweeps keep."""
 
 # Strang-Fix / Dunavant 7-point rule, exact for degree 5 on a triangle (barycentric a, b, c; weight).
 _A1, _B1 = 0.059715871789770, 0.470142064105115
@@ -165,9 +176,11 @@ class VisibilityVoronoiLloydController:
     gain : float
         u_i = gain · (p_i − x_i) before the speed limit, in 1/s.
     max_speed : float
-        The speed limit; a faster command is scaled down, keeping its direction.
-    stop_distance : float
-        A robot within this distance of its target p_i stands still (units of A).
+        The speed limit (length units per second); a faster command is scaled
+        down, keeping its direction.  ``inf``, the default, for none.
+    stop_distance : float or None
+        A robot within this distance of its target p_i stands still (a length
+        of A); ``None``, the default, is :data:`STOP_FRACTION` · diam(A).
 
     Examples
     --------
@@ -189,15 +202,17 @@ class VisibilityVoronoiLloydController:
     """
 
     gain: float = 1.0
-    max_speed: float = 0.2
-    stop_distance: float = 1e-3
+    max_speed: float = math.inf
+    stop_distance: float | None = None
 
     def __post_init__(self):
         name = type(self).__name__
         check_gains(name, self.gain, self.max_speed)
         s = self.stop_distance
-        if isinstance(s, bool) or not isinstance(s, numbers.Real) or not (math.isfinite(s) and s >= 0):
-            raise InvalidParameter(name, "stop_distance", f"must be a finite number >= 0, got {s!r}")
+        if s is not None and (
+            isinstance(s, bool) or not isinstance(s, numbers.Real) or not (math.isfinite(s) and s >= 0)
+        ):
+            raise InvalidParameter(name, "stop_distance", f"must be a finite number >= 0 or None, got {s!r}")
 
     def direction(self, view: LocalView) -> np.ndarray:
         """p_i − x_i (before the stop rule, projection, gain and limit); zero if V_i⁰ is empty."""
@@ -207,6 +222,7 @@ class VisibilityVoronoiLloydController:
 
     def __call__(self, view: LocalView) -> np.ndarray:
         d = self.direction(view)
-        if math.hypot(*d) <= self.stop_distance:
+        stop = STOP_FRACTION * 0.5 * view.r_inf if self.stop_distance is None else self.stop_distance
+        if math.hypot(*d) <= stop:
             return np.zeros(2)
         return limit_speed(project_at_boundary(view, d), self.gain, self.max_speed)
