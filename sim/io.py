@@ -6,6 +6,13 @@ and moved into place with :func:`os.replace`, which is atomic on POSIX.  An
 interrupted run therefore leaves either the complete previous file or nothing,
 never a truncated file that looks complete.
 
+A stop signal (Ctrl-C's SIGINT, or SIGTERM) is one request to stop, whichever
+it is: :func:`stop_handlers` (the command line) makes both raise
+``KeyboardInterrupt``; inside :func:`graceful_stop` the first one only sets a
+flag that a simulation checks between control steps (:func:`stop_requested`),
+so it stops cleanly at the next step boundary, and a second one forces the
+stop; inside :func:`held_signals` both wait until a group of files is written.
+
 TOML is read through :func:`read_toml` and :func:`loads_toml` only: the standard
 library's ``tomllib`` from Python 3.11 on, its original ``tomli`` (a declared
 dependency there) on 3.10.
@@ -14,11 +21,15 @@ dependency there) on 3.10.
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import math
 import os
+import signal
+import stat
 import sys
 import tempfile
+import threading
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 
@@ -37,10 +48,16 @@ __all__ = [
     "atomic_path",
     "atomic_write_bytes",
     "atomic_write_text",
+    "file_problem",
+    "graceful_stop",
+    "held_signals",
     "jsonable",
     "loads_toml",
     "read_json",
     "read_toml",
+    "stop_handlers",
+    "stop_requested",
+    "stop_signal",
     "write_json",
 ]
 
@@ -49,6 +66,132 @@ TOMLDecodeError = tomllib.TOMLDecodeError
 
 LOG_INTERVAL = 10.0
 """Seconds between two progress lines when standard error is not a terminal (a log, a pipe, CI)."""
+
+
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+"""The signals that ask a run, a sweep or a reproduction to stop and keep what it finished."""
+
+
+class _Stop:
+    """The process's stop state: the first stop signal received, and how signals are handled now."""
+
+    signum: int | None = None
+    mode: str = "raise"  # "raise" KeyboardInterrupt, "flag" (graceful_stop) or "hold" (held_signals)
+    held: bool = False
+
+
+def _on_stop(signum, frame):
+    first = _Stop.signum is None
+    if first:
+        _Stop.signum = signum
+    if _Stop.mode == "hold":
+        _Stop.held = True
+        return
+    if _Stop.mode == "flag" and first:
+        return
+    raise KeyboardInterrupt
+
+
+def _main_thread() -> bool:
+    return threading.current_thread() is threading.main_thread()
+
+
+@contextlib.contextmanager
+def stop_handlers() -> Iterator[None]:
+    """Inside, SIGINT and SIGTERM raise ``KeyboardInterrupt`` (and are remembered); SIGXFSZ is ignored.
+
+    With SIGXFSZ ignored, a write beyond the file-size limit (``RLIMIT_FSIZE``)
+    fails with an ``OSError`` the caller reports, instead of killing the
+    process.  The previous handlers are restored on exit; outside the main
+    thread this does nothing.
+
+    Examples
+    --------
+    >>> with stop_handlers():
+    ...     stop_signal() is None
+    True
+    """
+    if not _main_thread():
+        yield
+        return
+    sigs = (*STOP_SIGNALS, signal.SIGXFSZ) if hasattr(signal, "SIGXFSZ") else STOP_SIGNALS
+    previous = {sig: signal.getsignal(sig) for sig in sigs}
+    _Stop.signum, _Stop.mode = None, "raise"
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, _on_stop)
+    if hasattr(signal, "SIGXFSZ"):
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
+
+
+def stop_signal() -> int | None:
+    """The first stop signal received since the handlers were installed (``None``: none)."""
+    return _Stop.signum
+
+
+def stop_requested() -> bool:
+    """Whether a stop signal arrived inside :func:`graceful_stop`; checked between control steps."""
+    return _Stop.signum is not None
+
+
+@contextlib.contextmanager
+def _signal_mode(mode: str):
+    if not _main_thread():
+        yield
+        return
+    previous = {sig: signal.getsignal(sig) for sig in STOP_SIGNALS}
+    outer = _Stop.mode
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, _on_stop)
+    _Stop.mode = mode
+    try:
+        yield
+    finally:
+        _Stop.mode = outer
+        for sig, handler in previous.items():
+            signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
+
+
+@contextlib.contextmanager
+def graceful_stop() -> Iterator[None]:
+    """Inside, the first SIGINT or SIGTERM sets :func:`stop_requested`; a second raises ``KeyboardInterrupt``.
+
+    A long computation checks :func:`stop_requested` at safe points (between
+    control steps) and ends there, so no signal interrupts compiled code
+    halfway.  The flag is cleared on entry.  Outside the main thread this does
+    nothing (signals reach the main thread only).
+
+    Examples
+    --------
+    >>> with graceful_stop():
+    ...     stop_requested()
+    False
+    """
+    if _main_thread():
+        _Stop.signum = None
+    with _signal_mode("flag"):
+        yield
+
+
+@contextlib.contextmanager
+def held_signals() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM while files that belong together are written; then raise ``KeyboardInterrupt``.
+
+    Examples
+    --------
+    >>> with held_signals():
+    ...     pass
+    """
+    _Stop.held = False
+    with _signal_mode("hold"):
+        yield
+    if _Stop.held:
+        _Stop.held = False
+        raise KeyboardInterrupt
 
 
 @contextlib.contextmanager
@@ -176,8 +319,11 @@ def write_json(path, data, *, indent: int | None = 1) -> Path:
 
 
 def read_json(path):
-    """Read a JSON file (see :func:`write_json`)."""
-    return json.loads(Path(path).read_text(encoding="utf-8"))
+    """Read a JSON file (see :func:`write_json`); ``ValueError`` also for one nested too deeply to parse."""
+    try:
+        return json.loads(Path(path).read_text(encoding="utf-8"))
+    except RecursionError:
+        raise ValueError(f"{path}: JSON nested too deeply to read") from None
 
 
 def loads_toml(text: str) -> dict:
@@ -189,6 +335,43 @@ def loads_toml(text: str) -> dict:
     {'v': [1, 'inf']}
     """
     return tomllib.loads(text)
+
+
+def file_problem(path) -> str | None:
+    """Why ``path`` cannot be read as an input file, in a few words; ``None`` if it is a readable file.
+
+    Checked without opening it, so a FIFO (which would block) or a device is
+    refused, not read.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> file_problem(d), file_problem(d / "a.toml"), file_problem("/dev/null")
+    ('a directory, not a file', 'no such file', 'a character device, not a file')
+    """
+    path = Path(path)
+    try:
+        st = os.stat(path)
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            return "a loop of symbolic links"
+        if exc.errno == errno.ENOENT:
+            return "a broken symbolic link" if os.path.islink(path) else "no such file"
+        return exc.strerror or str(exc)
+    except ValueError:  # an embedded NUL byte
+        return "not a usable path (it holds a NUL byte)"
+    kinds = (
+        (stat.S_ISDIR, "a directory"),
+        (stat.S_ISFIFO, "a FIFO (named pipe)"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISSOCK, "a socket"),
+    )
+    for test, kind in kinds:
+        if test(st.st_mode):
+            return f"{kind}, not a file"
+    return None if stat.S_ISREG(st.st_mode) else "not a regular file"
 
 
 def read_toml(path, error: type[Exception], what: str) -> dict:
@@ -208,6 +391,9 @@ def read_toml(path, error: type[Exception], what: str) -> dict:
     ValueError: .../a.toml: not valid TOML (...)
     """
     path = Path(path)
+    problem = file_problem(path)
+    if problem:
+        raise error(f"{path}: cannot read {what} ({problem})")
     try:
         raw = path.read_bytes()
     except OSError as exc:
@@ -218,6 +404,8 @@ def read_toml(path, error: type[Exception], what: str) -> dict:
         raise error(f"{path}: not UTF-8 text ({exc})") from None
     except TOMLDecodeError as exc:
         raise error(f"{path}: not valid TOML ({exc})") from None
+    except RecursionError:
+        raise error(f"{path}: not readable TOML (arrays or tables nested too deeply)") from None
 
 
 class _Lines:

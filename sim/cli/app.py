@@ -16,25 +16,50 @@ Subcommands (``viscov COMMAND --help`` describes every option)::
 
 ``run`` without a scenario runs the paper's simulation study 1.
 
-Exit codes, the same for every subcommand:
+Exit codes, the same for every subcommand (:data:`EXIT_CODES`):
 
     0    success
     1    a check that ran and failed (crosscheck), or some runs failed (sweep, reproduce: the
          others are kept); one line ``viscov: error: ...`` on standard error
-    2    bad input: one line ``viscov: error: ...`` on standard error, no traceback, nothing written
-    130  interrupted by Ctrl-C: what was finished is kept (``viscov: interrupted; ...``)
+    2    bad input: one line ``viscov: error: ...`` naming the fault and where, no traceback,
+         nothing written
+    3    the run failed after its input was accepted (a robot left A, a solver failure, a file
+         that could not be written: disk full, file-size limit, read-only folder); one line, and
+         what was complete is kept (a failed run keeps trajectory.npz and metrics.json up to the
+         fault, marked ``"failed": true`` with the time of the fault)
+    130  interrupted by Ctrl-C (SIGINT): what was finished is kept (``viscov: interrupted; ...``)
+    143  stopped by SIGTERM: the same as Ctrl-C
+
+A first SIGINT or SIGTERM stops a simulation at the next control step (the
+recording so far is kept) and a sweep after stopping its workers (summary.csv
+is rebuilt, finished runs are kept for the resume); a second one stops at once.
 """
 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 
 from sim.cli import checks, imports, runs, sweeps
-from sim.cli.common import PROG, say
-from sim.errors import InvalidInput, RunsFailed, UsageError
+from sim.cli.common import PROG, interrupted_code, say
+from sim.errors import InvalidInput, RunFailure, RunsFailed, UsageError
+from sim.io import stop_handlers, stop_signal
 
-__all__ = ["build_parser", "main"]
+__all__ = ["EXIT_CODES", "build_parser", "main"]
+
+EXIT_CODES = {
+    0: "success",
+    1: "a check failed (crosscheck), or some runs of a sweep or reproduction failed (the others are kept)",
+    2: "bad input: one line naming the fault and where; nothing written",
+    3: "the run failed after its input was accepted (a robot left A, a solver failure, a file that could "
+    "not be written); what was complete is kept",
+    128 + signal.SIGINT: "interrupted by Ctrl-C (SIGINT); what was finished is kept",
+    128 + signal.SIGTERM: "stopped by SIGTERM; what was finished is kept",
+}
+"""Every exit code of ``viscov`` and what it means (also in ``viscov --help`` and the README)."""
+
+EPILOG = "exit codes: " + "; ".join(f"{k} {v}" for k, v in EXIT_CODES.items())
 
 
 class _Parser(argparse.ArgumentParser):
@@ -55,7 +80,9 @@ def build_parser() -> argparse.ArgumentParser:
     'run'
     """
     p = _Parser(
-        prog=PROG, description="Visibility-based coverage control simulations (Kantaros et al. 2015)."
+        prog=PROG,
+        description="Visibility-based coverage control simulations (Kantaros et al. 2015).",
+        epilog=EPILOG,
     )
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
@@ -79,6 +106,12 @@ def main(argv=None) -> int:
     2
     """
     argv = list(sys.argv[1:] if argv is None else argv)
+    with stop_handlers():
+        return _main(argv)
+
+
+def _main(argv: list[str]) -> int:
+    """:func:`main` inside the stop handlers: the one error mapping."""
     try:
         try:
             args = build_parser().parse_args(argv)
@@ -91,8 +124,24 @@ def main(argv=None) -> int:
     except InvalidInput as exc:
         _error(exc)
         return 2
+    except RunFailure as exc:
+        _error(exc)
+        return 3
     except KeyboardInterrupt as exc:
         say(f"{PROG}: interrupted" + (f"; {exc}" if str(exc) else ""))
-        return 130
+        return interrupted_code()
     except BrokenPipeError:
         return 0
+    except SystemError:
+        # a stop signal that landed inside compiled (numba) code surfaces as a SystemError
+        if stop_signal() is None:
+            raise
+        say(f"{PROG}: interrupted")
+        return interrupted_code()
+    except RecursionError:
+        _error("input nested too deeply to read")
+        return 2
+    except OSError as exc:
+        where = f" {exc.filename}" if exc.filename else ""
+        _error(f"I/O fault{where}: {exc.strerror or exc}; the files that were complete are kept")
+        return 3

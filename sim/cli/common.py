@@ -7,15 +7,17 @@ turns into the one-line ``viscov: error: COMMAND: argument --OPTION: ...``.
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 
 from sim.experiments.scenario import parse_size
-from sim.io import TOMLDecodeError, loads_toml
+from sim.io import TOMLDecodeError, loads_toml, stop_signal
 
 __all__ = [
     "PROG",
     "UNITS_NOTE",
     "assignment",
+    "interrupted_code",
     "nonneg_int",
     "positive_float",
     "positive_int",
@@ -35,6 +37,17 @@ UNITS_NOTE = (
 def say(message: str) -> None:
     """One line on standard error (progress and summaries; standard output holds results)."""
     sys.stderr.write(message + "\n")
+
+
+def interrupted_code() -> int:
+    """The exit code of a stopped command: 128 + the signal (130 for Ctrl-C, 143 for SIGTERM).
+
+    Examples
+    --------
+    >>> interrupted_code() in (130, 143)
+    True
+    """
+    return 128 + (stop_signal() or signal.SIGINT)
 
 
 def video_size(text: str) -> tuple[int, int]:

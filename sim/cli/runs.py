@@ -27,6 +27,7 @@ from sim.cli.common import (
     PROG,
     UNITS_NOTE,
     assignment,
+    interrupted_code,
     nonneg_int,
     positive_float,
     positive_int,
@@ -128,7 +129,7 @@ def add_commands(sub) -> None:
 
 
 def run(args) -> int:
-    """``viscov run``: 0 when done, 130 when interrupted (the finished files are kept)."""
+    """``viscov run``: 0 when done, 130/143 when stopped by SIGINT/SIGTERM (the finished files are kept)."""
     scenario = load_scenario(args.scenario or DEFAULT_SCENARIO)
     overrides = {}
     if args.seed is not None:
@@ -147,12 +148,12 @@ def run(args) -> int:
     out = args.out if args.out is not None else default_out_dir(scenario.name)
     summary = run_scenario(scenario, out, force=args.force, outputs=run_outputs(scenario), say=say)
     if summary["interrupted"]:
-        return 130
+        return interrupted_code()
     total = sum(v for k, v in summary["timing"].items() if k in ("simulate", "plots", "video"))
-    say(
-        f"{PROG}: done in {total:.1f} s: H = {summary['final_coverage']:.4f} of A "
-        f"(C_max = {summary['max_coverage']:.4f}) -> {out}"
-    )
+    # C_max bounds the covered area fraction; next to a density-weighted H it would mislead
+    bound = f" (C_max = {summary['max_coverage']:.4f})" if scenario.density.kind == "uniform" else ""
+    weighted = "" if scenario.density.kind == "uniform" else f", weighted by the {scenario.density.kind} φ"
+    say(f"{PROG}: done in {total:.1f} s: H = {summary['final_coverage']:.4f} of A{weighted}{bound} -> {out}")
     print(out)
     return 0
 

@@ -9,8 +9,13 @@ uses to store each run as soon as it ends.
 from __future__ import annotations
 
 import collections
+import contextlib
+import ctypes
 import multiprocessing
+import os
+import shutil
 import signal
+import sys
 import tempfile
 import time
 from multiprocessing.connection import wait
@@ -18,12 +23,54 @@ from pathlib import Path
 
 from sim.errors import SweepError
 from sim.experiments.run import headless_recording, metrics_of
-from sim.io import jsonable
+from sim.io import graceful_stop, jsonable, stop_requested
 
-__all__ = ["DASK_CONNECT_TIMEOUT", "execute_task", "run_dask", "run_pool", "run_serial"]
+__all__ = [
+    "DASK_CONNECT_TIMEOUT",
+    "TEMP_PREFIX",
+    "execute_task",
+    "remove_stale_temp",
+    "run_dask",
+    "run_pool",
+    "run_serial",
+]
 
 DASK_CONNECT_TIMEOUT = "10s"
 """How long ``--scheduler`` waits for the Dask scheduler before giving up."""
+
+TEMP_PREFIX = "viscov-run-"
+"""The temporary folder of a running sweep run: ``viscov-run-PID-XXXX`` in the temporary directory."""
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def remove_stale_temp(root=None) -> list[Path]:
+    """Remove the temporary folders of sweep runs whose process is gone (a killed worker or driver).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> root = pathlib.Path(tempfile.mkdtemp())
+    >>> (root / "viscov-run-999999999-abc").mkdir()
+    >>> [p.name for p in remove_stale_temp(root)]
+    ['viscov-run-999999999-abc']
+    """
+    root = Path(root or tempfile.gettempdir())
+    removed = []
+    for d in root.glob(f"{TEMP_PREFIX}*-*"):
+        pid = d.name[len(TEMP_PREFIX) :].split("-", 1)[0]
+        if d.is_dir() and not d.is_symlink() and pid.isdigit() and not _alive(int(pid)):
+            shutil.rmtree(d, ignore_errors=True)
+            removed.append(d)
+    return removed
 
 
 def execute_task(task) -> dict:
@@ -34,7 +81,7 @@ def execute_task(task) -> dict:
     the driver alone decides what becomes a finished run.
     """
     t0 = time.perf_counter()
-    with tempfile.TemporaryDirectory(prefix="viscov-run-") as tmp:
+    with tempfile.TemporaryDirectory(prefix=f"{TEMP_PREFIX}{os.getpid()}-") as tmp:
         scenario = task.scenario(tmp)
         recording = headless_recording(scenario, task.engine, task.record_every)
         npz = Path(tmp) / "trajectory.npz"
@@ -46,14 +93,24 @@ def execute_task(task) -> dict:
 
 
 def run_serial(todo, run_fn, finish) -> None:
-    """One run after another, in this process."""
+    """One run after another, in this process.
+
+    A stop signal (SIGINT, SIGTERM) ends the running run at its next control
+    step (:func:`sim.io.graceful_stop`); that run is not finished, so it is
+    dropped, and ``KeyboardInterrupt`` is raised for the driver.
+    """
     for task in todo:
-        try:
-            payload = run_fn(task)
-        except Exception as exc:
-            finish(task, error=exc)
-        else:
-            finish(task, payload)
+        with graceful_stop():
+            try:
+                payload = run_fn(task)
+            except Exception as exc:
+                if stop_requested():
+                    raise KeyboardInterrupt from None
+                finish(task, error=exc)
+                continue
+            if stop_requested():
+                raise KeyboardInterrupt
+        finish(task, payload)
 
 
 def _ignore_sigint():
@@ -61,13 +118,27 @@ def _ignore_sigint():
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+def _die_with_parent() -> None:
+    """Linux: the kernel kills this worker when the driver dies, even by SIGKILL (no orphans)."""
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):
+            PR_SET_PDEATHSIG = 1
+            ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+        if os.getppid() == 1:  # the driver died before the request took effect
+            os._exit(1)
+
+
 def _worker_loop(conn, run_fn) -> None:
-    """A local worker: receive a task, reply ``("ok", payload)`` or ``("error", message)``; ``None`` ends."""
+    """A local worker: receive a task, reply ``("ok", payload)`` or ``("error", message)``; ``None`` ends.
+
+    A driver that went away (its end of the pipe closed) ends the worker quietly.
+    """
     _ignore_sigint()
+    _die_with_parent()
     while True:
         try:
             task = conn.recv()
-        except EOFError:
+        except (EOFError, OSError):
             return
         if task is None:
             return
@@ -75,7 +146,10 @@ def _worker_loop(conn, run_fn) -> None:
             reply = ("ok", run_fn(task))
         except BaseException as exc:  # the driver decides; the worker survives a failing run
             reply = ("error", f"{type(exc).__name__}: {exc}")
-        conn.send(reply)
+        try:
+            conn.send(reply)
+        except OSError:  # BrokenPipeError: the driver stopped; nobody waits for this run
+            return
 
 
 class _Worker:

@@ -15,14 +15,13 @@ directory is created, so bad input writes nothing.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import itertools
 import math
 import os
-import shutil
-import signal
-import threading
 import time
+import zipfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,14 +29,16 @@ from pathlib import Path
 import numpy as np
 
 from controllers.rollout import rollout
-from sim.errors import InvalidInput, ScenarioError, UsageError
+from sim.errors import InvalidInput, RunFailure, ScenarioError, UsageError
 from sim.experiments.scenario import Scenario, parse_scenario, to_toml
 from sim.geometry import cells, max_coverage
-from sim.io import Progress, atomic_write_text, write_json
-from sim.world import Recording, World, WorldConfig
+from sim.io import Progress, atomic_write_text, graceful_stop, held_signals, stop_requested, write_json
+from sim.world import Recording, World, WorldConfig, control_steps
 
 __all__ = [
     "ENGINES",
+    "NAME_BYTES",
+    "PLOT_FILES",
     "RUN_FILES",
     "Finished",
     "Output",
@@ -50,11 +51,18 @@ __all__ = [
     "load_run",
     "metrics_of",
     "run_scenario",
+    "safe_name",
     "simulate",
 ]
 
 RUN_FILES = ("scenario.toml", "environment.json", "model.xml", "trajectory.npz", "metrics.json", "video.mp4")
-"""The files a run writes; ``--force`` replaces these (and ``plots/``) and nothing else."""
+"""The files a run writes; ``--force`` replaces these (and :data:`PLOT_FILES` in ``plots/``) and nothing else."""
+
+PLOT_FILES = ("coverage.png", "coverage.svg", "states.png", "states.svg")
+"""The figures a run writes into ``plots/`` (:func:`sim.viz.plots.write_run_plots`); other files there are kept."""
+
+NAME_BYTES = 96
+"""Longest folder name (UTF-8 bytes) :func:`safe_name` makes from a scenario or sweep name."""
 
 ENGINES = ("world", "kinematic")
 """How :func:`headless_recording` simulates: the MuJoCo world, or the kinematic eq.-(1) rollout."""
@@ -114,14 +122,15 @@ def headless_recording(scenario: Scenario, engine: str = "world", record_every: 
     (3, True)
     """
     if engine == "world":
-        return build_world(scenario, record_every=record_every).run(scenario.run.duration)
+        world = build_world(scenario, record_every=record_every)
+        return world.run(scenario.run.duration, stop=stop_requested)
     if engine != "kinematic":
         raise ScenarioError(f"{scenario.origin}: engine must be one of {ENGINES}, got {engine!r}")
     env, run = scenario.env, scenario.run
     x0 = scenario.robots.positions_array
     r = scenario.robots.effective_radii
     density = scenario.density.make(env)
-    steps = round(run.duration / run.ctrl_dt)
+    steps = control_steps(run.duration, run.ctrl_dt)
     t0 = time.perf_counter()
     ro = rollout(env, x0, r, scenario.controller.make(env), steps=steps, dt=run.ctrl_dt, density=density)
     keep = sorted(set(range(0, steps + 1, record_every)) | {steps})
@@ -160,9 +169,13 @@ def simulate(
 ):
     """Run ``world`` for ``duration`` seconds in chunks; return ``(recording, interrupted)``.
 
-    Ctrl-C (``KeyboardInterrupt``) ends the run cleanly: the chunks that
-    finished are returned (``interrupted`` is ``True``; the recording is
-    ``None`` if not even the first chunk finished).  Each chunk is a
+    A stop signal (SIGINT or SIGTERM, :func:`sim.io.graceful_stop`) ends the
+    run cleanly at the next control step: the recording up to that step is
+    returned and ``interrupted`` is ``True``; a second signal stops at once
+    with the chunks that finished (``None`` if not even the first did).  A
+    :class:`~sim.errors.RunFailure` (a robot left A) is raised with the
+    recording up to the fault as its ``recording`` attribute and the simulated
+    time of the fault as ``time``.  Each chunk is a
     :meth:`World.run` from the state the previous one left, and their
     recordings are joined (the first sample of a chunk repeats the last of the
     one before and is dropped), so an uninterrupted run records exactly what a
@@ -181,21 +194,31 @@ def simulate(
     (5, False)
     """
     ctrl_dt = world.config.ctrl_dt
-    total = round(duration / ctrl_dt)
+    total = control_steps(duration, ctrl_dt)
     per = min(max(min_chunk_steps, math.ceil(total / max(chunks, 1))), max(max_chunk_steps, min_chunk_steps))
     parts, done, interrupted = [], 0, False
-    try:
-        while done < total:
-            k = min(per, total - done)
+    with graceful_stop():
+        try:
+            while done < total and not interrupted:
+                k = min(per, total - done)
 
-            def chunk_progress(step, _total, base=done):
-                if progress is not None:
-                    progress(base + step, total)
+                def chunk_progress(step, _total, base=done):
+                    if progress is not None:
+                        progress(base + step, total)
 
-            parts.append(world.run(k * ctrl_dt, progress=chunk_progress))
-            done += k
-    except KeyboardInterrupt:
-        interrupted = True
+                parts.append(world.run(k * ctrl_dt, progress=chunk_progress, stop=stop_requested))
+                done += k
+                interrupted = stop_requested()
+        except RunFailure as exc:
+            # the recording up to the fault travels with the failure, for run_scenario to keep
+            partial = getattr(exc, "recording", None)
+            if partial is not None and len(partial.times):
+                parts.append(partial)
+            exc.recording = join_recordings(parts)
+            exc.time = world.time
+            raise
+        except KeyboardInterrupt:
+            interrupted = True
     return join_recordings(parts), interrupted
 
 
@@ -230,7 +253,9 @@ def join_recordings(parts: Sequence[Recording]) -> Recording | None:
     )
 
 
-def metrics_of(recording: Recording, scenario: Scenario, *, interrupted: bool = False, timing=None) -> dict:
+def metrics_of(
+    recording: Recording, scenario: Scenario, *, interrupted: bool = False, timing=None, failure=None
+) -> dict:
     """The ``metrics.json`` content for a recording of ``scenario``.
 
     Arrays become lists when written (:func:`sim.io.write_json`); ``inf`` radii
@@ -240,7 +265,13 @@ def metrics_of(recording: Recording, scenario: Scenario, *, interrupted: bool = 
     ``controller`` (kind and parameters), ``warnings`` (MuJoCo), the run
     settings, ``world`` (the MuJoCo world as simulated: the body radius used, the
     contact model, the wall sizes), ``units`` (the environment's length unit,
-    ``null`` if it names none), ``interrupted`` and ``timing`` (seconds per phase).
+    ``null`` if it names none), ``duration`` (asked), ``control_steps`` (the
+    duration rounded up to whole control periods, :func:`sim.world.control_steps`),
+    ``simulated_seconds`` (what the recording holds), ``interrupted``,
+    ``failed`` and ``failure`` (``{"error": message, "time": seconds}`` of a run
+    that stopped at a fault, else ``null``) and ``timing`` (seconds per phase).
+    ``max_coverage`` is the uniform-density bound C_max of Section 4, also for a
+    non-uniform density (``density`` names it).
 
     Examples
     --------
@@ -266,8 +297,12 @@ def metrics_of(recording: Recording, scenario: Scenario, *, interrupted: bool = 
         "world": scenario.world.resolved(scenario.env, scenario.robots.positions_array, scenario.run.sim_dt),
         "units": getattr(scenario.env, "units", None),
         "duration": scenario.run.duration,
+        "control_steps": control_steps(scenario.run.duration, scenario.run.ctrl_dt),
         "simulated_seconds": float(recording.times[-1]) if len(recording.times) else 0.0,
         "interrupted": bool(interrupted),
+        "failed": failure is not None,
+        "failure": failure,
+        "density": scenario.density.kind,
         "time": np.asarray(recording.times, dtype=float),
         "coverage": cov,
         "max_coverage": float(recording.max_coverage),
@@ -295,36 +330,13 @@ Output = Callable[[Finished], dict | None]
 """Writes more files into a finished run directory; may return statistics for ``metrics.json``."""
 
 
-class _DeferInterrupt:
-    """Hold Ctrl-C while the trajectory and its metrics are written, then raise it.
-
-    The two files belong together; an interrupt between them would keep a
-    finished simulation's trajectory without its metrics.
-    """
-
-    def __enter__(self):
-        self.caught = False
-        self.previous = None
-        if threading.current_thread() is threading.main_thread():
-            self.previous = signal.signal(signal.SIGINT, self._hold)
-        return self
-
-    def _hold(self, signum, frame):
-        self.caught = True
-
-    def __exit__(self, *exc):
-        if self.previous is not None:
-            signal.signal(signal.SIGINT, self.previous)
-        if self.caught and exc[0] is None:
-            raise KeyboardInterrupt
-        return False
-
-
-def _save_recording(recording, out: Path, scenario, *, interrupted: bool, timing: dict) -> None:
-    with _DeferInterrupt():
+def _save_recording(recording, out: Path, scenario, *, interrupted: bool, timing: dict, failure=None) -> None:
+    # the two files belong together: a stop signal between them would keep a trajectory without metrics
+    with held_signals():
         recording.save(out / "trajectory.npz")
         write_json(
-            out / "metrics.json", metrics_of(recording, scenario, interrupted=interrupted, timing=timing)
+            out / "metrics.json",
+            metrics_of(recording, scenario, interrupted=interrupted, timing=timing, failure=failure),
         )
 
 
@@ -359,16 +371,50 @@ def check_out_dir(out: Path, *, force: bool = False, resume: bool = False) -> No
         raise UsageError(f"--out {out}: cannot create it ({probe} is not writable)")
 
 
+_RESERVED = {"con", "prn", "aux", "nul", *(f"com{k}" for k in range(10)), *(f"lpt{k}" for k in range(10))}
+
+
+def safe_name(name: str) -> str:
+    """``name`` as one safe folder name: letters, digits, ``.``, ``-`` and ``_`` only, never a path.
+
+    Every other character (``/``, ``\\``, NUL, newlines, spaces, control and
+    format characters) becomes ``_``; leading dots, dashes and underscores are dropped (no
+    ``..``, no hidden folder, no option look-alike), the result is cut to
+    :data:`NAME_BYTES` UTF-8 bytes, and an empty or reserved name (``CON``,
+    ``NUL``, ``COM1``, ...) is prefixed with ``run-``.  The folder is therefore
+    always a direct child of the output root.
+
+    Examples
+    --------
+    >>> safe_name("study1"), safe_name("../x"), safe_name("/etc/passwd"), safe_name("a\\nb"), safe_name("NUL")
+    ('study1', 'x', 'etc_passwd', 'a_b', 'run-NUL')
+    >>> len(safe_name("é" * 500).encode()) <= NAME_BYTES, safe_name(".."), safe_name("-rf")
+    (True, 'run-', 'rf')
+    """
+    kept = "".join(c if (c.isalnum() and c.isprintable()) or c in "._-" else "_" for c in str(name))
+    kept = kept.lstrip("._-")
+    while len(kept.encode("utf-8")) > NAME_BYTES:
+        kept = kept[:-1]
+    if not kept.strip("_") or kept.split(".")[0].lower() in _RESERVED:
+        kept = f"run-{kept}"
+    return kept
+
+
 def default_out_dir(name: str, root: Path = Path("runs")) -> Path:
     """``root/NAME-YYYYmmdd-HHMMSS``, with ``-2``, ``-3``, ... appended if that exists: a new run directory.
+
+    ``NAME`` is :func:`safe_name` of ``name``, so the directory is always a
+    direct child of ``root``.
 
     Examples
     --------
     >>> default_out_dir("study1").parent.name, default_out_dir("study1").name.startswith("study1-")
     ('runs', True)
+    >>> default_out_dir("../../etc").parent.name
+    'runs'
     """
     stamp = time.strftime("%Y%m%d-%H%M%S")
-    base = root / f"{name}-{stamp}"
+    base = root / f"{safe_name(name)}-{stamp}"
     out, k = base, 1
     while out.exists():
         k += 1
@@ -399,16 +445,29 @@ def load_run(run_dir) -> SavedRun:
     scenario = parse_scenario(run_dir / "scenario.toml", check_controller=False)
     try:
         recording = Recording.load(run_dir / "trajectory.npz", scenario.env)
-    except (OSError, ValueError, KeyError) as exc:
-        raise UsageError(f"{run_dir / 'trajectory.npz'}: cannot load the recording ({exc})") from None
-    return SavedRun(scenario, recording, (run_dir / "model.xml").read_text())
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+        raise UsageError(
+            f"{run_dir / 'trajectory.npz'}: cannot load the recording ({type(exc).__name__}: {exc})"
+        ) from None
+    try:
+        model_xml = (run_dir / "model.xml").read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise UsageError(f"{run_dir / 'model.xml'}: cannot read the model ({exc})") from None
+    return SavedRun(scenario, recording, model_xml)
 
 
 def _clear_run_files(out: Path) -> None:
+    """Remove the files a run writes (:data:`RUN_FILES`, :data:`PLOT_FILES`); keep everything else."""
     for name in RUN_FILES:
-        (out / name).unlink(missing_ok=True)
-    if (out / "plots").is_dir():
-        shutil.rmtree(out / "plots")
+        if (out / name).is_file() or (out / name).is_symlink():
+            (out / name).unlink()
+    plots = out / "plots"
+    if plots.is_dir() and not plots.is_symlink():
+        for name in PLOT_FILES:
+            if (plots / name).is_file():
+                (plots / name).unlink()
+        with contextlib.suppress(OSError):
+            plots.rmdir()  # only if nothing of the user's is left in it
 
 
 def _silent(message: str) -> None:
@@ -448,7 +507,20 @@ def run_scenario(
     out = Path(out)
     check_out_dir(out, force=force)
     world = build_world(scenario)
+    try:
+        return _run_into(scenario, world, out, force=force, quiet=quiet, outputs=outputs, say=say)
+    except OSError as exc:
+        raise RunFailure(f"{out}: {_io_fault(exc)}; kept the files that were complete") from None
 
+
+def _io_fault(exc: OSError) -> str:
+    """One line for an I/O fault while writing: the file and the reason."""
+    where = f"cannot write {exc.filename}" if exc.filename else "cannot write"
+    return f"{where} ({exc.strerror or type(exc).__name__})"
+
+
+def _run_into(scenario, world, out: Path, *, force, quiet, outputs, say) -> dict:
+    """:func:`run_scenario` after the checks: write ``out``; an ``OSError`` is the caller's to report."""
     out.mkdir(parents=True, exist_ok=True)
     if force:
         _clear_run_files(out)
@@ -460,8 +532,20 @@ def run_scenario(
     timing = {}
     summary = {"out": out, "interrupted": False, "timing": timing}
     t0 = time.perf_counter()
-    with Progress("simulate", enabled=not quiet) as bar:
-        recording, interrupted = simulate(world, scenario.run.duration, progress=bar)
+    try:
+        with Progress("simulate", enabled=not quiet) as bar:
+            recording, interrupted = simulate(world, scenario.run.duration, progress=bar)
+    except RunFailure as exc:
+        timing["simulate"] = time.perf_counter() - t0
+        partial = getattr(exc, "recording", None)
+        fault_time = float(getattr(exc, "time", world.time))
+        if partial is None:
+            raise RunFailure(f"{exc} (nothing recorded; kept scenario.toml and model.xml in {out})") from None
+        failure = {"error": str(exc), "time": fault_time}
+        _save_recording(partial, out, scenario, interrupted=False, timing=timing, failure=failure)
+        raise RunFailure(
+            f"{exc}; kept trajectory.npz and metrics.json up to t = {partial.times[-1]:.6g} s in {out}"
+        ) from None
     timing["simulate"] = time.perf_counter() - t0
     if interrupted:
         summary["interrupted"] = True

@@ -58,7 +58,7 @@ from typing import Any
 
 from sim.errors import RunsFailed, ScenarioError, SweepError
 from sim.experiments import executors, storage
-from sim.experiments.run import ENGINES, check_out_dir
+from sim.experiments.run import ENGINES, check_out_dir, safe_name
 from sim.experiments.scenario import (
     Scenario,
     load_scenario,
@@ -68,7 +68,7 @@ from sim.experiments.scenario import (
     to_toml,
     with_overrides,
 )
-from sim.io import jsonable, read_toml
+from sim.io import file_problem, held_signals, jsonable, read_toml
 
 __all__ = [
     "KEY_FORMAT",
@@ -216,8 +216,9 @@ class SweepSpec:
 
     @property
     def default_out(self) -> Path:
-        """Where ``viscov sweep`` writes without ``--out``: ``sweeps/NAME``."""
-        return Path("sweeps") / self.name
+        """Where ``viscov sweep`` writes without ``--out``: ``sweeps/NAME``, NAME made safe by
+        :func:`~sim.experiments.run.safe_name` (always a direct child of ``sweeps``)."""
+        return Path("sweeps") / safe_name(self.name)
 
     def combinations(self) -> list[dict]:
         """The per-run overrides, in run order: variants × grid × seeds."""
@@ -313,6 +314,9 @@ def _environment_path(value, base_dir, where: str) -> str:
         if base_dir is None:
             raise SweepError(f"{where}: key 'environment': relative path {value!r} needs a spec file")
         path = Path(base_dir) / path
+    problem = file_problem(path)
+    if problem:
+        raise SweepError(f"{where}: key 'environment': {path}: {problem}")
     return str(path.resolve())
 
 
@@ -576,6 +580,7 @@ def run_tasks(
         unique.setdefault(t.key, t)
     tasks = list(unique.values())
     out.mkdir(parents=True, exist_ok=True)
+    executors.remove_stale_temp()
     todo = [t for t in tasks if storage.finished(out, t) is None]
     total, done = len(tasks), len(tasks) - len(todo)
     failures: dict[str, str] = {}
@@ -584,7 +589,9 @@ def run_tasks(
         nonlocal done
         if error is None:
             try:
-                storage.store(out, task, payload)
+                # a stop signal waits until the run's files and its finish mark (result.json) are written
+                with held_signals():
+                    storage.store(out, task, payload)
             except (SweepError, TypeError, ValueError) as exc:
                 error = exc
         if error is not None:

@@ -43,6 +43,7 @@ from sim.geometry.union import (
     effective_radii,
     gaussian_mixture,
     max_coverage,
+    unlimited_radius,
     validate_robots,
 )
 from sim.geometry.visibility import (
@@ -79,6 +80,7 @@ __all__ = [
     "max_coverage",
     "neighbour_sets",
     "uniform_points",
+    "unlimited_radius",
     "validate_robots",
     "visibility_disc",
     "visibility_polygon",

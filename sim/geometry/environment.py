@@ -26,6 +26,7 @@ from shapely.geometry import Polygon
 from sim.errors import InvalidEnvironment, InvalidInput
 from sim.geometry.arcs import signed_area, vertex_turns
 from sim.geometry.cleaning import Cleaning, clean_ring, drop_straight, explain_invalid, split_at_touches
+from sim.io import file_problem
 
 __all__ = ["Cleaning", "Environment", "InvalidEnvironment"]
 
@@ -273,6 +274,9 @@ class Environment:
         1.0
         """
         path = Path(path)
+        problem = file_problem(path)
+        if problem:
+            raise InvalidEnvironment(f"{path}: cannot read environment file ({problem})")
         try:
             text = path.read_text()
         except (OSError, UnicodeDecodeError) as exc:
@@ -293,6 +297,8 @@ class Environment:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
             raise InvalidEnvironment(f"{path}: not valid JSON or WKT ({exc})") from None
+        except RecursionError:
+            raise InvalidEnvironment(f"{path}: JSON nested too deeply to read") from None
         if not isinstance(data, dict):
             raise InvalidEnvironment(f"{path}: expected a JSON object")
         if data.get("type") == "Feature":
@@ -326,6 +332,10 @@ class Environment:
             return cls(outer, tuple(holes), name=name, units=units)
         except InvalidEnvironment as exc:
             raise InvalidEnvironment(f"{path}: {exc}") from None
+        except (OverflowError, TypeError, ValueError) as exc:  # e.g. a 400-digit integer coordinate
+            raise InvalidEnvironment(
+                f"{path}: the rings must be lists of finite (x, y) numbers ({type(exc).__name__}: {exc})"
+            ) from None
 
     def to_json(self) -> dict:
         """The JSON form read by :meth:`from_file` (``units`` only when stated)."""

@@ -58,6 +58,7 @@ __all__ = [
     "overlap_lists",
     "pack",
     "robot_visibility",
+    "unlimited_radius",
     "validate_robots",
 ]
 
@@ -147,16 +148,32 @@ def exposed_boundary(packed: Packed, i: int, neighbours, scale: float = 1.0) -> 
     return Exposed(np.array([p.cx[i], p.cy[i]]), float(p.cr[i]), seg, lab, arcs, org - p.vstart[i])
 
 
+def unlimited_radius(env: Environment) -> float:
+    """R_∞ = 2·diam(A): a disc this large about any point of A holds all of A, so a sensor is unlimited.
+
+    :func:`validate_robots` turns every radius at least R_∞ into ``inf``, and
+    the power distance uses R_∞ for every unlimited sensor (study 5).
+
+    Examples
+    --------
+    >>> unlimited_radius(Environment([(0, 0), (3, 0), (3, 4), (0, 4)]))
+    10.0
+    """
+    return 2.0 * env.diameter
+
+
 def effective_radii(env: Environment, radii) -> np.ndarray:
     """Radii with ``inf`` replaced by R_∞ = 2·diam(A), which exceeds diam(conv A) (study 5)."""
     r = np.asarray(radii, dtype=float)
-    return np.where(np.isinf(r), 2.0 * env.diameter, r)
+    return np.where(np.isinf(r), unlimited_radius(env), r)
 
 
 def validate_robots(env: Environment, positions, radii) -> tuple[np.ndarray, np.ndarray]:
-    """Check robot positions and radii; return them as float arrays.
+    """Check robot positions and radii; return them as float arrays, radii ≥ R_∞ as ``inf``.
 
-    Raises :class:`sim.errors.InvalidRobots` (a ``ValueError``) naming the robot
+    A radius at least :func:`unlimited_radius` (R_∞) covers all of A from any
+    point of A: it is returned as ``inf``, an unlimited sensor, so a huge finite
+    radius gives the same H, cells and motion as ``"inf"``.  Raises :class:`sim.errors.InvalidRobots` (a ``ValueError``) naming the robot
     for a NaN position, a position outside A, or a radius that is not positive.
 
     Examples
@@ -180,7 +197,7 @@ def validate_robots(env: Environment, positions, radii) -> tuple[np.ndarray, np.
             raise InvalidRobots(f"robot {i}: sensing radius must be positive, got {ri}")
         if not env.contains(p):
             raise InvalidRobots(f"robot {i}: position {p.tolist()} is outside the environment {env.name!r}")
-    return x, r
+    return x, np.where(r >= unlimited_radius(env), math.inf, r)
 
 
 def robot_visibility(env: Environment, position, i: int) -> Visibility:

@@ -13,7 +13,16 @@ Examples
 
 from sim.errors import WorldError
 from sim.world.colours import robot_colors
-from sim.world.loop import MIN_RAYS, SENSING, StepTiming, World, WorldConfig, hold_on_boundary, substeps
+from sim.world.loop import (
+    MIN_RAYS,
+    SENSING,
+    StepTiming,
+    World,
+    WorldConfig,
+    control_steps,
+    hold_on_boundary,
+    substeps,
+)
 from sim.world.mjcf import (
     CONTACTS,
     DEFAULT_OPTIONS,
@@ -41,6 +50,7 @@ __all__ = [
     "WorldError",
     "build",
     "check_robots",
+    "control_steps",
     "crosscheck",
     "default_body_radius",
     "hold_on_boundary",

@@ -46,7 +46,7 @@ import numpy as np
 import shapely
 
 from controllers.base import local_view
-from sim.errors import InvalidInput, InvalidParameter, InvalidRobots, WorldError
+from sim.errors import InvalidInput, InvalidParameter, InvalidRobots, RunFailure, WorldError
 from sim.geometry import Density, Environment, cells, coverage, max_coverage
 from sim.geometry.visibility import visibility
 from sim.io import atomic_write_text
@@ -64,6 +64,7 @@ __all__ = [
     "World",
     "WorldConfig",
     "WorldError",
+    "control_steps",
     "hold_on_boundary",
     "substeps",
 ]
@@ -145,6 +146,26 @@ def substeps(sim_dt: float, ctrl_dt: float) -> int:
             f"must be an integer multiple of sim_dt = {sim_dt!r}, got {ctrl_dt!r} (ratio {ratio:.6g})",
         )
     return round(ratio)
+
+
+def control_steps(duration: float, ctrl_dt: float) -> int:
+    """Control steps that simulate ``duration`` seconds: rounded up to a whole number of control periods.
+
+    A duration that is a multiple of ``ctrl_dt`` up to round-off
+    (:data:`STEP_RATIO_TOL`) gives exactly that many steps; any other is rounded
+    up, so a run never simulates less than it was asked to (``metrics.json``
+    records ``control_steps`` and ``simulated_seconds``).
+
+    Examples
+    --------
+    >>> control_steps(0.15, 0.05), control_steps(0.07, 0.05), control_steps(0.0, 0.05)
+    (3, 2, 0)
+    """
+    ratio = duration / ctrl_dt
+    nearest = round(ratio)
+    if abs(ratio - nearest) <= STEP_RATIO_TOL * max(ratio, 1.0):
+        return int(nearest)
+    return math.ceil(ratio)
 
 
 @dataclass(frozen=True)
@@ -464,15 +485,21 @@ class World:
         cs = cells(self.env, x, self.radii, vis)
         return h, np.array([c.area for c in cs]), tuple(tuple(int(j) for j in c.neighbours) for c in cs)
 
-    def run(self, duration: float, progress=None) -> Recording:
+    def run(self, duration: float, progress=None, stop=None) -> Recording:
         """Run for ``duration`` simulated seconds from the current state; return the recording.
 
-        ``duration`` is rounded to a whole number of control steps.  ``progress``,
-        if given, is called as ``progress(step, total)`` after every control step.
+        ``duration`` is rounded up to a whole number of control steps
+        (:func:`control_steps`).  ``progress``, if given, is called as
+        ``progress(step, total)`` after every control step.  ``stop``, if given,
+        is called after every control step too; when it returns true the run
+        records the current state and returns early (a clean stop at a step
+        boundary, for signals).  A :class:`~sim.errors.RunFailure` during the run
+        (a robot left A, a bad control) carries the recording up to the last
+        record before the fault as its ``recording`` attribute.
         """
         if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration >= 0):
             raise InvalidParameter(f"duration must be a non-negative number of seconds, got {duration!r}")
-        total = round(duration / self.config.ctrl_dt)
+        total = control_steps(duration, self.config.ctrl_dt)
         start = time.perf_counter()
         times, pos, cov, areas, nbs = [], [], [], [], []
 
@@ -486,28 +513,38 @@ class World:
             areas.append(a)
             nbs.append(nb)
 
+        def recording():
+            return Recording(
+                env=self.env,
+                radii=self.radii.copy(),
+                times=np.array(times),
+                positions=np.array(pos).reshape(-1, self.n, 2),
+                coverage=np.array(cov),
+                cell_areas=np.array(areas).reshape(-1, self.n),
+                neighbours=tuple(nbs),
+                max_coverage=float(max_coverage(self.env, self.radii)),
+                warnings=self.warnings,
+                controller=repr(self.controller),
+                wall_seconds=time.perf_counter() - start,
+                sensing=self.config.sensing,
+                rays=self.config.rays if self.config.sensing == "rays" else 0,
+                sim_dt=self.config.sim_dt,
+                ctrl_dt=self.config.ctrl_dt,
+                seed=int(self.config.seed),
+            )
+
         record()
-        for s in range(1, total + 1):
-            self.step()
-            if s % self.config.record_every == 0 or s == total:
-                record()
-            if progress is not None:
-                progress(s, total)
-        return Recording(
-            env=self.env,
-            radii=self.radii.copy(),
-            times=np.array(times),
-            positions=np.array(pos).reshape(-1, self.n, 2),
-            coverage=np.array(cov),
-            cell_areas=np.array(areas).reshape(-1, self.n),
-            neighbours=tuple(nbs),
-            max_coverage=float(max_coverage(self.env, self.radii)),
-            warnings=self.warnings,
-            controller=repr(self.controller),
-            wall_seconds=time.perf_counter() - start,
-            sensing=self.config.sensing,
-            rays=self.config.rays if self.config.sensing == "rays" else 0,
-            sim_dt=self.config.sim_dt,
-            ctrl_dt=self.config.ctrl_dt,
-            seed=int(self.config.seed),
-        )
+        try:
+            for s in range(1, total + 1):
+                self.step()
+                stopping = stop is not None and stop()
+                if s % self.config.record_every == 0 or s == total or stopping:
+                    record()
+                if progress is not None:
+                    progress(s, total)
+                if stopping:
+                    break
+        except RunFailure as exc:
+            exc.recording = recording()
+            raise
+        return recording()

@@ -226,7 +226,7 @@ def test_interrupt_keeps_finished_chunks():
 
         calls = 0
 
-        def run(self, duration, progress=None):
+        def run(self, duration, progress=None, stop=None):
             FakeWorld.calls += 1
             if FakeWorld.calls == 3:
                 raise KeyboardInterrupt

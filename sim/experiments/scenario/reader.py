@@ -15,11 +15,16 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from sim.errors import InvalidEnvironment, InvalidParameter, ScenarioError
 from sim.experiments.scenario.schema import (
     AUTO,
     DENSITY_KINDS,
+    MAX_CONTROL_STEPS,
     MAX_FPS,
+    MAX_SUBSTEPS,
+    MIN_SEPARATION,
     ControllerSpec,
     DensitySpec,
     GaussianSpec,
@@ -33,8 +38,8 @@ from sim.experiments.scenario.schema import (
 )
 from sim.experiments.scenario.writer import to_dict
 from sim.geometry import Environment
-from sim.io import read_toml
-from sim.world import CONTACTS, WorldConfig
+from sim.io import file_problem, read_toml
+from sim.world import CONTACTS, WorldConfig, control_steps, substeps
 
 __all__ = [
     "ASSETS",
@@ -308,6 +313,8 @@ def _suggest(name: str, known) -> str:
 
 
 def _kind(v) -> str:
+    if isinstance(v, int) and not isinstance(v, bool) and abs(v) >= 10**30:
+        return f"an integer of {len(str(abs(v)))} digits"
     if isinstance(v, bool):
         return f"boolean {str(v).lower()}"
     if isinstance(v, dict):
@@ -322,7 +329,12 @@ def _kind(v) -> str:
 def _number(v, key, table: _Table, *, positive=False) -> float:
     if isinstance(v, bool) or not isinstance(v, int | float):
         raise table.error(key, f"must be a number, got {_kind(v)}")
-    x = float(v)
+    try:
+        x = float(v)
+    except OverflowError:
+        raise table.error(
+            key, f"must be a finite number, got an integer of {len(str(abs(v)))} digits"
+        ) from None
     if not math.isfinite(x):
         raise table.error(key, f"must be finite, got {x}")
     if positive and not x > 0:
@@ -405,9 +417,10 @@ def _environment(top: _Table, base) -> tuple[Path, Environment]:
                 "environment", f"relative path {env_text!r} needs a scenario file to resolve against"
             )
         env_path = base / env_path
+    problem = file_problem(env_path)
+    if problem:
+        raise top.error("environment", f"{env_path}: {problem}")
     env_path = env_path.resolve()
-    if not env_path.is_file():
-        raise top.error("environment", f"no such file {env_path}")
     try:
         return env_path, Environment.from_file(env_path)
     except InvalidEnvironment as exc:
@@ -426,10 +439,8 @@ def _parse_robots(t: _Table, env: Environment) -> RobotsSpec:
         xy = tuple(_number(c, key, t) for c in p)
         if not env.contains(xy):
             raise t.error(key, f"robot {i} at {list(xy)} is outside the environment {env.name!r}")
-        for j, q in enumerate(positions):
-            if q == xy:
-                raise t.error(key, f"robot {i} is at the same point {list(xy)} as robot {j}")
         positions.append(xy)
+    _check_apart(positions, env, t)
 
     radii_raw = t.raw("radii")
     if not isinstance(radii_raw, list):
@@ -444,6 +455,22 @@ def _parse_robots(t: _Table, env: Environment) -> RobotsSpec:
     return RobotsSpec(positions=tuple(positions), radii=tuple(radii), radii_scale=scale)
 
 
+def _check_apart(positions, env: Environment, t: _Table) -> None:
+    """Refuse robots closer than :data:`MIN_SEPARATION` · diam(A): coincident robots never separate."""
+    x = np.asarray(positions, dtype=float)
+    limit = MIN_SEPARATION * env.diameter
+    for i in range(1, len(x)):
+        d = np.hypot(*(x[:i] - x[i]).T)
+        j = int(np.argmin(d))
+        if d[j] <= limit:
+            where = "at the same point as" if d[j] == 0 else f"{d[j]:.3g} from"
+            raise t.error(
+                f"robots.positions[{i}]",
+                f"robot {i} at {list(positions[i])} is {where} robot {j}, within "
+                f"{MIN_SEPARATION:g}·diam(A) = {limit:.3g}: coincident robots never separate; start them apart",
+            )
+
+
 def _radius(r, key: str, t: _Table) -> float:
     if isinstance(r, str) and r.strip().lower() in ("inf", "+inf", "infinity"):
         return math.inf
@@ -451,9 +478,13 @@ def _radius(r, key: str, t: _Table) -> float:
         return math.inf
     if isinstance(r, bool) or not isinstance(r, int | float):
         raise t.error(key, f'must be a positive number or "inf", got {_kind(r)}')
+    try:
+        r = float(r)
+    except OverflowError:
+        return math.inf  # an integer beyond the float range is a radius beyond R_∞: unlimited
     if not (math.isfinite(r) and r > 0):
         raise t.error(key, f'must be a positive number or "inf", got {r}')
-    return float(r)
+    return r
 
 
 def _parse_controller(t: _Table) -> ControllerSpec:
@@ -490,6 +521,17 @@ def _parse_run(t: _Table) -> RunSpec:
     if duration < ctrl_dt:
         raise t.error(
             "run.duration", f"must be at least one control period run.ctrl_dt = {ctrl_dt}, got {duration}"
+        )
+    if control_steps(duration, ctrl_dt) > MAX_CONTROL_STEPS:
+        raise t.error(
+            "run.duration",
+            f"must be at most {MAX_CONTROL_STEPS:.0e} control periods (run.ctrl_dt = {ctrl_dt}), got {duration}",
+        )
+    if substeps(sim_dt, ctrl_dt) > MAX_SUBSTEPS:
+        raise t.error(
+            "run.sim_dt",
+            f"must give at most {MAX_SUBSTEPS:.0e} physics steps per control period run.ctrl_dt = {ctrl_dt}, "
+            f"got {sim_dt}",
         )
     return RunSpec(duration=duration, sim_dt=sim_dt, ctrl_dt=ctrl_dt, seed=seed, sensing=sensing, rays=rays)
 

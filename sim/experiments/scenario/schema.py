@@ -73,7 +73,10 @@ from sim.world import DEFAULT_OPTIONS, MJCFOptions, WorldConfig, resolved
 __all__ = [
     "AUTO",
     "DENSITY_KINDS",
+    "MAX_CONTROL_STEPS",
     "MAX_FPS",
+    "MAX_SUBSTEPS",
+    "MIN_SEPARATION",
     "SHARED_LAW_PARAMETERS",
     "VIDEO_SIDES",
     "ControllerSpec",
@@ -100,6 +103,16 @@ MAX_FPS = 240
 
 VIDEO_SIDES = (16, 4096)
 """Smallest and largest video width or height, in pixels."""
+
+MAX_CONTROL_STEPS = 10**8
+"""The most control steps a run may take (``run.duration`` / ``run.ctrl_dt``): more would never finish."""
+
+MAX_SUBSTEPS = 10**5
+"""The most physics steps per control period (``run.ctrl_dt`` / ``run.sim_dt``)."""
+
+MIN_SEPARATION = 1e-6
+"""Times diam(A): robots that start closer than this are refused as coincident (their power
+diagram has no edge between them, so the gradient that would separate them is 0)."""
 
 AUTO = "auto"
 """The file's spelling of a world setting left to its default (which depends on the map and the starts)."""
@@ -222,7 +235,11 @@ class ControllerSpec:
 class RunSpec:
     """Simulated time, steps, seed and how robots sense; the defaults are :class:`~sim.world.WorldConfig`'s."""
 
-    duration: float = key("Simulated time, at least one control period.", "s")
+    duration: float = key(
+        "Simulated time, at least one control period; a duration that is not a whole number of control "
+        "periods is rounded up to the next one (metrics.json records control_steps and simulated_seconds).",
+        "s",
+    )
     sim_dt: float = key(
         "Physics timestep of the MuJoCo world. A time, so the same for every map scale.",
         "s",
