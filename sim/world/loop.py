@@ -139,6 +139,10 @@ def substeps(sim_dt: float, ctrl_dt: float) -> int:
     sim.errors.InvalidParameter: WorldConfig: ctrl_dt must be an integer multiple of sim_dt = 0.004, got 0.01 (ratio 2.5)
     """
     ratio = ctrl_dt / sim_dt
+    if not math.isfinite(ratio):
+        raise InvalidParameter(
+            "WorldConfig", "ctrl_dt", f"/ sim_dt is not a finite number ({ctrl_dt!r} / {sim_dt!r})"
+        )
     if round(ratio) < 1 or abs(ratio - round(ratio)) > STEP_RATIO_TOL * ratio:
         raise InvalidParameter(
             "WorldConfig",
@@ -162,6 +166,10 @@ def control_steps(duration: float, ctrl_dt: float) -> int:
     (3, 2, 0)
     """
     ratio = duration / ctrl_dt
+    if not math.isfinite(ratio):
+        raise InvalidParameter(
+            "run", "duration", f"/ ctrl_dt is not a finite number ({duration!r} / {ctrl_dt!r})"
+        )
     nearest = round(ratio)
     if abs(ratio - nearest) <= STEP_RATIO_TOL * max(ratio, 1.0):
         return int(nearest)

@@ -522,7 +522,11 @@ def _parse_run(t: _Table) -> RunSpec:
         raise t.error(
             "run.duration", f"must be at least one control period run.ctrl_dt = {ctrl_dt}, got {duration}"
         )
-    if control_steps(duration, ctrl_dt) > MAX_CONTROL_STEPS:
+    try:
+        steps = control_steps(duration, ctrl_dt)
+    except InvalidParameter as exc:
+        raise t.error("run.duration", exc.reason) from None
+    if steps > MAX_CONTROL_STEPS:
         raise t.error(
             "run.duration",
             f"must be at most {MAX_CONTROL_STEPS:.0e} control periods (run.ctrl_dt = {ctrl_dt}), got {duration}",
