@@ -98,7 +98,7 @@ def _main_thread() -> bool:
 
 @contextlib.contextmanager
 def stop_handlers() -> Iterator[None]:
-    """Inside, SIGINT and SIGTERM raise ``KeyboardInterrupt`` (and are remembered); SIGXFSZ is ignored.
+    """Inside, SIGINT and SIGTERM (and SIGHUP, unless ignored) raise ``KeyboardInterrupt``; SIGXFSZ is ignored.
 
     With SIGXFSZ ignored, a write beyond the file-size limit (``RLIMIT_FSIZE``)
     fails with an ``OSError`` the caller reports, instead of killing the
@@ -115,10 +115,15 @@ def stop_handlers() -> Iterator[None]:
         yield
         return
     sigs = (*STOP_SIGNALS, signal.SIGXFSZ) if hasattr(signal, "SIGXFSZ") else STOP_SIGNALS
+    hup = getattr(signal, "SIGHUP", None)
+    if hup is not None and signal.getsignal(hup) is not signal.SIG_IGN:  # nohup ignores it: keep that
+        sigs = (*sigs, hup)
     previous = {sig: signal.getsignal(sig) for sig in sigs}
     _Stop.signum, _Stop.mode = None, "raise"
     for sig in STOP_SIGNALS:
         signal.signal(sig, _on_stop)
+    if hup in previous:
+        signal.signal(hup, _on_stop)  # a closed terminal stops a run as SIGTERM does
     if hasattr(signal, "SIGXFSZ"):
         signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
     try:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
+from pathlib import Path
 
 from sim.experiments.scenario import parse_size
 from sim.io import TOMLDecodeError, loads_toml, stop_signal
@@ -19,6 +20,7 @@ __all__ = [
     "assignment",
     "interrupted_code",
     "nonneg_int",
+    "out_path",
     "positive_float",
     "positive_int",
     "say",
@@ -96,6 +98,19 @@ def nonneg_int(text: str) -> int:
     if v < 0:
         raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {v}")
     return v
+
+
+def out_path(text: str) -> Path:
+    """A path to write to; not empty (``Path("")`` would silently be the current directory).
+
+    Examples
+    --------
+    >>> out_path("runs/a").as_posix()
+    'runs/a'
+    """
+    if not text.strip() or "\0" in text:
+        raise argparse.ArgumentTypeError(f"expected a path, got {text!r}")
+    return Path(text)
 
 
 def positive_float(text: str) -> float:

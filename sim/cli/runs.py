@@ -20,7 +20,6 @@ receives, each file written atomically::
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 from sim.cli.common import (
@@ -29,6 +28,7 @@ from sim.cli.common import (
     assignment,
     interrupted_code,
     nonneg_int,
+    out_path,
     positive_float,
     positive_int,
     say,
@@ -59,7 +59,11 @@ def add_commands(sub) -> None:
         help=f"scenario file or bundled name (default: {DEFAULT_SCENARIO})",
     )
     r.add_argument(
-        "--out", type=Path, default=None, metavar="DIR", help="run directory (default: runs/NAME-TIMESTAMP)"
+        "--out",
+        type=out_path,
+        default=None,
+        metavar="DIR",
+        help="run directory (default: runs/NAME-TIMESTAMP)",
     )
     r.add_argument(
         "--video",
@@ -123,7 +127,7 @@ def add_commands(sub) -> None:
         description="Plot H(t) of several run directories in one figure, each with its C_max (Fig. 14).",
     )
     c.add_argument("run_dirs", type=Path, nargs="+", help="run directories (each with a metrics.json)")
-    c.add_argument("--out", type=Path, required=True, help="output stem: writes STEM.png and STEM.svg")
+    c.add_argument("--out", type=out_path, required=True, help="output stem: writes STEM.png and STEM.svg")
     c.add_argument("--title", default=None, help="figure title (default: none)")
     c.set_defaults(handler=compare)
 
@@ -195,8 +199,8 @@ def compare(args) -> int:
         raise UsageError(f"--out {args.out}: directory {args.out.parent} does not exist")
     try:
         paths = compare_runs(args.run_dirs, args.out, title=args.title)
-    except (ValueError, KeyError, json.JSONDecodeError) as exc:
-        raise UsageError(f"cannot compare: {exc}") from None
+    except (ValueError, KeyError, TypeError, AttributeError, RecursionError) as exc:
+        raise UsageError(f"cannot compare: {type(exc).__name__}: {exc}") from None
     for p in paths:
         print(p)
     return 0

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from sim.cli.common import PROG, UNITS_NOTE, positive_int, say
+from sim.cli.common import PROG, UNITS_NOTE, out_path, positive_int, say
 from sim.experiments.reproduction import DEFAULT_OUT, reproduce
 from sim.experiments.sweep import load_spec, run_sweep
 from sim.io import Progress
@@ -41,7 +41,7 @@ def add_commands(sub) -> None:
     )
     s.add_argument("spec", type=Path, help="the sweep spec (TOML)")
     s.add_argument(
-        "--out", type=Path, default=None, metavar="DIR", help="output directory (default: sweeps/NAME)"
+        "--out", type=out_path, default=None, metavar="DIR", help="output directory (default: sweeps/NAME)"
     )
     _executor_options(s)
     s.set_defaults(handler=sweep)
@@ -54,7 +54,7 @@ def add_commands(sub) -> None:
     )
     r.add_argument(
         "--out",
-        type=Path,
+        type=out_path,
         default=DEFAULT_OUT,
         metavar="DIR",
         help=f"output directory (default: {DEFAULT_OUT})",

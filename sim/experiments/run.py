@@ -20,7 +20,9 @@ import dataclasses
 import itertools
 import math
 import os
+import tempfile
 import time
+import xml.etree.ElementTree as ET
 import zipfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -364,11 +366,20 @@ def check_out_dir(out: Path, *, force: bool = False, resume: bool = False) -> No
         raise UsageError(f"--out {out}: exists and is not a directory")
     if not resume and out.is_dir() and any(out.iterdir()) and not force:
         raise UsageError(f"--out {out}: directory is not empty; pass --force to replace its run files")
-    probe = out.resolve().parent
-    while not probe.exists():
+    if not str(out).strip():
+        raise UsageError("--out: an empty path")
+    try:
+        probe = out.resolve().parent
+    except (OSError, RuntimeError) as exc:
+        raise UsageError(f"--out {out}: cannot resolve it ({exc})") from None
+    while not probe.exists() and not probe.is_symlink():
         probe = probe.parent
-    if not os.access(probe, os.W_OK):
-        raise UsageError(f"--out {out}: cannot create it ({probe} is not writable)")
+    try:
+        # a real write, not os.access: root passes every access check, and /proc, /sys or a read-only
+        # mount refuse the write itself
+        os.rmdir(tempfile.mkdtemp(prefix=".viscov-probe-", dir=probe))
+    except OSError as exc:
+        raise UsageError(f"--out {out}: cannot create it ({probe}: {exc.strerror or exc})") from None
 
 
 _RESERVED = {"con", "prn", "aux", "nul", *(f"com{k}" for k in range(10)), *(f"lpt{k}" for k in range(10))}
@@ -451,7 +462,8 @@ def load_run(run_dir) -> SavedRun:
         ) from None
     try:
         model_xml = (run_dir / "model.xml").read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
+        ET.fromstring(model_xml)
+    except (OSError, UnicodeDecodeError, ET.ParseError) as exc:
         raise UsageError(f"{run_dir / 'model.xml'}: cannot read the model ({exc})") from None
     return SavedRun(scenario, recording, model_xml)
 

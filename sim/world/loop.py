@@ -56,6 +56,7 @@ from sim.world.recording import Recording
 
 __all__ = [
     "HOLD_SLACK",
+    "MAX_RAYS",
     "MIN_RAYS",
     "SENSING",
     "STEP_RATIO_TOL",
@@ -74,6 +75,9 @@ SENSING = ("analytic", "rays")
 
 MIN_RAYS = 8
 """Fewest rays per robot for ``sensing = "rays"``: fewer cannot rebuild a polygon with a reflex vertex."""
+
+MAX_RAYS = 100_000
+"""Most rays per robot and control step: beyond this the fan's memory, not the map, is the limit."""
 
 STEP_RATIO_TOL = 1e-9
 """Relative tolerance of "ctrl_dt is an integer multiple of sim_dt" (decimal steps are not exact in binary)."""
@@ -234,6 +238,8 @@ class WorldConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
                 raise InvalidParameter("WorldConfig", name, f"must be an integer >= {lo}, got {v!r}")
+        if self.rays > MAX_RAYS:
+            raise InvalidParameter("WorldConfig", "rays", f"must be at most {MAX_RAYS}, got {self.rays!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
             raise InvalidParameter("WorldConfig", "seed", f"must be an integer, got {self.seed!r}")
         if not isinstance(self.mjcf, MJCFOptions):

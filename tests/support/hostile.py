@@ -592,7 +592,7 @@ def _argv(w: Path, argv) -> list[str]:
             out.append(str(w / a.lower()))
         elif a.startswith("in/"):
             out.append(str(w / a))
-        elif a and not a.startswith(("-", "/")) and "=" not in a and (w / "in" / a).exists():
+        elif a and len(a) < 200 and not a.startswith(("-", "/")) and "=" not in a and (w / "in" / a).exists():
             out.append(str(w / "in" / a))
         else:
             out.append(a)
@@ -739,7 +739,7 @@ def run_case(case: Case, repo: Path, keep: bool = False) -> dict:
         verdict, detail = "ok", ""
         if hang:
             verdict, detail = "hang", f"no exit in {case.limit} s"
-        elif "Traceback" in err or rc not in OK_CODES:
+        elif "Traceback" in err or (rc not in OK_CODES and not (case.action or "").endswith("KILL")):
             verdict = "traceback"
             detail = f"rc {rc}: " + " | ".join(err.strip().splitlines()[-2:])[:300]
         elif outside or leftovers or orphans:

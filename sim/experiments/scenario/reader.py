@@ -23,6 +23,7 @@ from sim.experiments.scenario.schema import (
     DENSITY_KINDS,
     MAX_CONTROL_STEPS,
     MAX_FPS,
+    MAX_FRAMES,
     MAX_SUBSTEPS,
     MIN_SEPARATION,
     ControllerSpec,
@@ -358,6 +359,13 @@ def _from_table(data: dict, *, source, base, check_controller: bool, label: str 
     video = _parse_video(top.table("video", {}))
     world = _parse_world(top.table("world", {}), run.sim_dt)
     top.done()
+    frames = run.duration * video.fps / video.speed
+    if not frames <= MAX_FRAMES:
+        raise top.error(
+            "video.speed",
+            f"gives {frames:.3g} video frames for run.duration = {run.duration:g} s at {video.fps} fps; "
+            f"at most {MAX_FRAMES:.0e} (raise video.speed or lower video.fps)",
+        )
 
     scenario = Scenario(
         name=name,

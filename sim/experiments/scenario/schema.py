@@ -75,6 +75,7 @@ __all__ = [
     "DENSITY_KINDS",
     "MAX_CONTROL_STEPS",
     "MAX_FPS",
+    "MAX_FRAMES",
     "MAX_SUBSTEPS",
     "MIN_SEPARATION",
     "SHARED_LAW_PARAMETERS",
@@ -109,6 +110,9 @@ MAX_CONTROL_STEPS = 10**8
 
 MAX_SUBSTEPS = 10**5
 """The most physics steps per control period (``run.ctrl_dt`` / ``run.sim_dt``)."""
+
+MAX_FRAMES = 10**6
+"""The most video frames a run may ask for (``run.duration`` · ``video.fps`` / ``video.speed``)."""
 
 MIN_SEPARATION = 1e-6
 """Times diam(A): robots that start closer than this are refused as coincident (their power
