@@ -33,7 +33,7 @@ import numpy as np
 from controllers.rollout import rollout
 from sim.errors import InvalidInput, RunFailure, ScenarioError, UsageError
 from sim.experiments.scenario import Scenario, parse_scenario, to_toml
-from sim.geometry import cells, max_coverage
+from sim.geometry import cells, max_coverage, unlimited_radius
 from sim.io import Progress, atomic_write_text, graceful_stop, held_signals, stop_requested, write_json
 from sim.world import Recording, World, WorldConfig, control_steps
 
@@ -54,6 +54,7 @@ __all__ = [
     "metrics_of",
     "run_scenario",
     "safe_name",
+    "sensing_radii",
     "simulate",
 ]
 
@@ -68,6 +69,20 @@ NAME_BYTES = 96
 
 ENGINES = ("world", "kinematic")
 """How :func:`headless_recording` simulates: the MuJoCo world, or the kinematic eq.-(1) rollout."""
+
+
+def sensing_radii(scenario: Scenario) -> np.ndarray:
+    """The robots' radii as simulated: scaled by ``radii_scale``, and ``inf`` from R_∞ = 2·diam(A) on.
+
+    Examples
+    --------
+    >>> from sim.experiments.scenario import load_scenario, with_overrides
+    >>> s = with_overrides(load_scenario("study5"), {"robots.radii": [0.5, 1e12]})
+    >>> sensing_radii(s).tolist()
+    [0.5, inf]
+    """
+    r = scenario.robots.effective_radii
+    return np.where(r >= unlimited_radius(scenario.env), math.inf, r)
 
 
 def build_world(scenario: Scenario, *, record_every: int = 1) -> World:
@@ -99,7 +114,7 @@ def build_world(scenario: Scenario, *, record_every: int = 1) -> World:
         return World(
             env,
             scenario.robots.positions_array,
-            scenario.robots.effective_radii,
+            sensing_radii(scenario),
             scenario.controller.make(env),
             config=config,
         )
@@ -130,7 +145,7 @@ def headless_recording(scenario: Scenario, engine: str = "world", record_every: 
         raise ScenarioError(f"{scenario.origin}: engine must be one of {ENGINES}, got {engine!r}")
     env, run = scenario.env, scenario.run
     x0 = scenario.robots.positions_array
-    r = scenario.robots.effective_radii
+    r = sensing_radii(scenario)
     density = scenario.density.make(env)
     steps = control_steps(run.duration, run.ctrl_dt)
     t0 = time.perf_counter()

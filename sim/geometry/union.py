@@ -163,9 +163,14 @@ def unlimited_radius(env: Environment) -> float:
 
 
 def effective_radii(env: Environment, radii) -> np.ndarray:
-    """Radii with ``inf`` replaced by R_∞ = 2·diam(A), which exceeds diam(conv A) (study 5)."""
+    """Radii with ``inf``, and every radius beyond R_∞, replaced by R_∞ = 2·diam(A) (study 5).
+
+    R_∞ exceeds diam(conv A), so the disc still holds all of A, and every
+    unlimited sensor weighs the same in the power distance.
+    """
     r = np.asarray(radii, dtype=float)
-    return np.where(np.isinf(r), unlimited_radius(env), r)
+    big = unlimited_radius(env)
+    return np.where(r >= big, big, r)
 
 
 def validate_robots(env: Environment, positions, radii) -> tuple[np.ndarray, np.ndarray]:
