@@ -23,6 +23,7 @@ __all__ = [
     "SUMMARY_COLUMNS",
     "finished",
     "read_results",
+    "remove_partial",
     "run_dir",
     "store",
     "write_manifest",
@@ -95,6 +96,29 @@ def store(out: Path, task, payload: Mapping) -> dict:
     }
     write_json(d / "result.json", result)
     return result
+
+
+def remove_partial(out: Path, tasks: Sequence) -> list[Path]:
+    """Remove what a killed sweep left half-written: the hidden temporary files of :func:`sim.io.atomic_path`
+    in ``out`` and in the directories of the unfinished ``tasks`` (a finished run's files are complete).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> out = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (out / ".summary.x1.tmp.csv").write_text("half")
+    >>> [p.name for p in remove_partial(out, [])]
+    ['.summary.x1.tmp.csv']
+    """
+    out = Path(out)
+    dirs = [out] + [run_dir(out, t.key) for t in tasks if finished(out, t) is None]
+    removed = []
+    for d in dirs:
+        for p in d.glob(".*.tmp*") if d.is_dir() else ():
+            if p.is_file():
+                p.unlink()
+                removed.append(p)
+    return removed
 
 
 def read_results(out_dir, tasks: Sequence | None = None) -> list[dict]:

@@ -581,6 +581,7 @@ def run_tasks(
     tasks = list(unique.values())
     out.mkdir(parents=True, exist_ok=True)
     executors.remove_stale_temp()
+    storage.remove_partial(out, tasks)
     todo = [t for t in tasks if storage.finished(out, t) is None]
     total, done = len(tasks), len(tasks) - len(todo)
     failures: dict[str, str] = {}
