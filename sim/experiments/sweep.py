@@ -617,6 +617,7 @@ def run_tasks(
     except KeyboardInterrupt:
         raise KeyboardInterrupt(f"finished runs are kept in {out} (re-run to resume)") from None
     finally:
+        executors.remove_stale_temp()  # the folders of workers stopped mid-run
         storage.write_summary(out, tasks)
     if failures:
         lines = [f"{k} {dict(t.overrides)!r}: {failures[k]}" for t in tasks if (k := t.key) in failures]
