@@ -508,8 +508,10 @@ class World:
         is called after every control step too; when it returns true the run
         records the current state and returns early (a clean stop at a step
         boundary, for signals).  A :class:`~sim.errors.RunFailure` during the run
-        (a robot left A, a bad control) carries the recording up to the last
-        record before the fault as its ``recording`` attribute.
+        (a robot left A, a bad control, or a ``ValueError`` / ``ArithmeticError``
+        of a solver, raised as :class:`~sim.errors.WorldError`) carries the
+        recording up to the last record before the fault as its ``recording``
+        attribute.
         """
         if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration >= 0):
             raise InvalidParameter(f"duration must be a non-negative number of seconds, got {duration!r}")
@@ -561,4 +563,10 @@ class World:
         except RunFailure as exc:
             exc.recording = recording()
             raise
+        except (ValueError, ArithmeticError) as exc:
+            # a solver that failed mid-run (a degenerate cell, an overflow): the input was accepted, so
+            # this is a run failure, and the recording up to the fault is kept
+            failure = WorldError(f"the run failed at t = {self.time:.6g} s: {type(exc).__name__}: {exc}")
+            failure.recording = recording()
+            raise failure from exc
         return recording()

@@ -114,6 +114,22 @@ def test_world_run_failure_carries_the_partial_recording():
     assert rec.times.tolist() == pytest.approx([0.0, 0.05, 0.1, 0.15])
 
 
+def test_a_solver_error_mid_run_is_a_world_error_with_the_recording():
+    env = Environment.from_file(SMALL_ENV)
+
+    class Failing(Runaway):
+        def __call__(self, view):
+            u = super().__call__(view)
+            if not np.isfinite(u).all():
+                raise ZeroDivisionError("a degenerate cell")
+            return u
+
+    world = World(env, [(0.3, 0.3), (0.55, 0.35), (0.35, 0.6)], [0.5, 0.6, 0.7], Failing(0.1))
+    with pytest.raises(WorldError, match="ZeroDivisionError: a degenerate cell") as info:
+        world.run(1.0)
+    assert info.value.recording.times.tolist() == pytest.approx([0.0, 0.05, 0.1])
+
+
 def test_stop_flag_ends_a_run_at_the_next_step_with_a_record():
     env = Environment.from_file(SMALL_ENV)
     world = World(env, [(0.3, 0.3), (0.55, 0.35)], [0.5, 0.6], controllers.make("visibility-power"))
