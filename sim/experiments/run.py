@@ -236,6 +236,11 @@ def simulate(
             raise
         except KeyboardInterrupt:
             interrupted = True
+        except SystemError:
+            # a second stop signal that landed inside compiled (numba) code surfaces as a SystemError
+            if not stop_requested():
+                raise
+            interrupted = True
     return join_recordings(parts), interrupted
 
 

@@ -667,6 +667,27 @@ def _signal_sweep(proc, w: Path, sig: str):
         proc.send_signal(s)
 
 
+def _members(pgid: int) -> list[int]:
+    alive = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                fields = (d / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[2]) == pgid and fields[0] != "Z":  # zombies are dead, only not reaped yet
+                alive.append(int(d.name))
+    return alive
+
+
+def _survivors(pgid: int, wait: float = 15.0) -> list[int]:
+    """Live processes of the case's session ``wait`` seconds after the command exited."""
+    deadline = time.monotonic() + wait
+    while _members(pgid) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    return _members(pgid)
+
+
 def run_case(case: Case, repo: Path, keep: bool = False) -> dict:
     w = Path(tempfile.mkdtemp(prefix=f"hostile-{case.name[:20].replace('/', '_')}-"))
     try:
@@ -713,13 +734,10 @@ def run_case(case: Case, repo: Path, keep: bool = False) -> dict:
                 rc, hang = None, True
         seconds = time.monotonic() - t0
         time.sleep(0.3)
-        orphans = False
-        try:
-            os.killpg(proc.pid, 0)
-            orphans = True
-            os.killpg(proc.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
+        orphans = bool(_survivors(proc.pid))
+        if orphans:
+            for pid in _survivors(proc.pid):
+                os.kill(pid, signal.SIGKILL)
         err = err_path.read_text(errors="replace")
         resumed = None
         if case.action and case.action.startswith("sweep-signal:") and not hang:
