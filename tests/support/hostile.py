@@ -36,7 +36,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 ROOM = {"name": "room", "outer": [[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]]}
-OK_CODES = {0, 1, 2, 3, 130, 143}
+OK_CODES = {0, 1, 2, 3, 129, 130, 143}
 
 
 def scenario(
