@@ -754,30 +754,37 @@ def run_case(case: Case, repo: Path, keep: bool = False) -> dict:
         new = sorted(after - before)
         outside = [p for p in new if not _allowed(p)]
         leftovers = [p for p in after if ".tmp" in Path(p).name or Path(p).name.startswith("viscov-run-")]
-        verdict, detail = "ok", ""
+        # every flag is judged on its own (a case can both crash and lose its recording); the verdict is
+        # the first flag in this order
+        flags: dict[str, str] = {}
         if hang:
-            verdict, detail = "hang", f"no exit in {case.limit} s"
-        elif "Traceback" in err or (rc not in OK_CODES and not (case.action or "").endswith("KILL")):
-            verdict = "traceback"
-            detail = f"rc {rc}: " + " | ".join(err.strip().splitlines()[-2:])[:300]
-        elif outside or leftovers or orphans:
-            verdict, detail = "outside", f"outside {outside[:3]} leftovers {leftovers[:3]} orphans {orphans}"
-        elif case.fault and rc != 0:
+            flags["hang"] = f"no exit in {case.limit} s"
+        if "Traceback" in err or (
+            not hang and rc not in OK_CODES and not (case.action or "").endswith("KILL")
+        ):
+            flags["traceback"] = f"rc {rc}: " + " | ".join(err.strip().splitlines()[-2:])[:300]
+        if outside or leftovers or orphans:
+            flags["outside"] = f"outside {outside[:3]} leftovers {leftovers[:3]} orphans {orphans}"
+        if case.fault and rc != 0:
             have = {p.name for p in (w / "out").glob("*")} if (w / "out").is_dir() else set()
             if not {"trajectory.npz", "metrics.json"} <= have:
-                verdict, detail = "lost", f"rc {rc}, kept {sorted(have)}"
-        if verdict == "ok" and resumed is not None and resumed != (0, 6):
-            verdict, detail = "wrong", f"resume gave rc {resumed[0]}, {resumed[1]} of 6 rows"
-        if verdict == "ok" and case.check is not None:
+                flags["lost"] = f"rc {rc}, kept {sorted(have)}"
+        if resumed is not None and resumed != (0, 6):
+            flags["wrong"] = f"resume gave rc {resumed[0]}, {resumed[1]} of 6 rows"
+        if case.check is not None and not hang:
             problem = case.check(w, rc, err)
             if problem:
-                verdict, detail = "wrong", problem
+                flags.setdefault("wrong", problem)
+        order = ("hang", "traceback", "outside", "lost", "wrong")
+        verdict = next((f for f in order if f in flags), "ok")
+        detail = flags.get(verdict, "")
         if verdict == "ok":
             lines = [ln for ln in err.splitlines() if ln.startswith("viscov: error")]
             detail = f"rc {rc}: " + (lines[-1][:200] if lines else "")
         return {
             "name": case.name,
             "verdict": verdict,
+            "flags": sorted(flags),
             "rc": rc,
             "seconds": round(seconds, 1),
             "detail": detail,
@@ -809,8 +816,13 @@ def main(argv=None) -> int:
         if r["verdict"] != "ok" or args.only:
             print(f"{r['verdict']:<10} {r['name']:<44} {r['detail']}")
     print(f"{len(results)} cases: " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
+    flagged: dict[str, int] = {}
+    for r in results:
+        for f in r.get("flags", ()):
+            flagged[f] = flagged.get(f, 0) + 1
+    print("cases with each fault: " + (", ".join(f"{k} {v}" for k, v in sorted(flagged.items())) or "none"))
     if args.json:
-        args.json.write_text(json.dumps({"counts": counts, "results": results}, indent=1))
+        args.json.write_text(json.dumps({"counts": counts, "flags": flagged, "results": results}, indent=1))
     return 0
 
 
