@@ -25,13 +25,14 @@ from sim.world.mjcf import (
     wall_pieces,
 )
 from sim.world.raycast import RaySensor, crosscheck, rays_to_visibility, visibility_from_rays
-from sim.world.recording import Recording
+from sim.world.recording import FiredEvent, Recording
 
 __all__ = [
     "CONTACTS",
     "DEFAULT_OPTIONS",
     "MIN_RAYS",
     "SENSING",
+    "FiredEvent",
     "MJCFOptions",
     "RaySensor",
     "Recording",

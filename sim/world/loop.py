@@ -46,13 +46,14 @@ import numpy as np
 import shapely
 
 from controllers.base import local_view
+from controllers.events import FAIL, RobotEvent, Schedule
 from sim.errors import InvalidInput, InvalidParameter, InvalidRobots, WorldError
 from sim.geometry import Density, Environment, cells, coverage, max_coverage
 from sim.geometry.visibility import visibility
 from sim.io import atomic_write_text
 from sim.world.mjcf import DEFAULT_OPTIONS, MJCFOptions, build, check_robots, resolved
 from sim.world.raycast import RaySensor
-from sim.world.recording import Recording
+from sim.world.recording import FiredEvent, Recording
 
 __all__ = [
     "HOLD_SLACK",
@@ -250,6 +251,13 @@ class World:
         ``controller(view) -> u`` (2,), a pure function of one robot's
         :class:`controllers.base.LocalView`.
     config : WorldConfig
+    events : Schedule or sequence of RobotEvent
+        Failures and arrivals (:mod:`controllers.events`): a joining robot is
+        appended after the ``n`` given ones (its id is ``n + k`` for the k-th
+        join) and sits, out of play, at its join position until it joins.  A
+        robot out of play does not move, sense or broadcast, is in no local
+        view, and its disc is not in H; the others' views are built from the
+        robots in play only (so R_max is theirs).
 
     Raises
     ------
@@ -271,7 +279,14 @@ class World:
     """
 
     def __init__(
-        self, env: Environment, positions, radii, controller, *, config: WorldConfig = DEFAULT_CONFIG
+        self,
+        env: Environment,
+        positions,
+        radii,
+        controller,
+        *,
+        config: WorldConfig = DEFAULT_CONFIG,
+        events: Schedule | tuple[RobotEvent, ...] = (),
     ):
         import mujoco  # lazy: importing sim.world (scenario checks, sim.viz) must not load MuJoCo
 
@@ -280,9 +295,13 @@ class World:
         if not callable(controller):
             raise InvalidParameter(f"controller {controller!r} is not callable")
         options = dataclasses.replace(config.mjcf, timestep=config.sim_dt)
-        x, r = check_robots(env, positions, radii, options)
+        schedule = (
+            events if isinstance(events, Schedule) else Schedule(len(np.reshape(positions, (-1, 2))), events)
+        )
+        x, r = check_robots(env, *_with_joins(positions, radii, schedule), options)
         if len(x) == 0:
             raise InvalidRobots("a world needs at least one robot")
+        self.schedule = schedule
         self.env = env
         self.radii = r
         self.controller = controller
@@ -320,6 +339,8 @@ class World:
         mujoco.mj_forward(self.model, self.data)
         self.steps = 0
         self._first_warning = {}
+        self.alive = self.schedule.initial_alive()
+        self._fired: list[FiredEvent] = []
 
     @property
     def time(self) -> float:
@@ -355,26 +376,59 @@ class World:
 
     # -- one control step -----------------------------------------------------------------------------
 
-    def sense(self, positions=None) -> list:
-        """Every robot's visibility polygon, as the configured sensing gives it."""
+    def sense(self, positions=None, robots=None) -> list:
+        """The visibility polygons of ``robots`` (indices; ``None``: every robot), as the configured
+        sensing gives them."""
         x = self.positions if positions is None else positions
+        ids = range(self.n) if robots is None else robots
         if self._sensor is None:
-            return self._analytic_visibility(x)
+            return self._analytic_visibility(x, ids)
         import mujoco  # lazy: importing sim.world (scenario checks, sim.viz) must not load MuJoCo
 
         # site positions must follow the joints before the rays start from them
         mujoco.mj_kinematics(self.model, self.data)
         k = self.config.rays
-        return [self._sensor.visibility(self.data, i, k, float(self._phase[i])) for i in range(self.n)]
+        return [self._sensor.visibility(self.data, i, k, float(self._phase[i])) for i in ids]
 
-    def _analytic_visibility(self, x) -> list:
-        """Analytic VPs at x; a record and the next step see the same positions, so keep the last."""
+    def _analytic_visibility(self, x, ids=None) -> list:
+        """Analytic VPs at x of robots ``ids`` (default all); a record and the next step see the same
+        positions, so keep those of the last positions."""
         cached = self._vis_cache
-        if cached is not None and np.array_equal(cached[0], x):
-            return cached[1]
-        vis = [visibility(self.env, p) for p in x]
-        self._vis_cache = (np.array(x, copy=True), vis)
-        return vis
+        if cached is None or not np.array_equal(cached[0], x):
+            cached = self._vis_cache = (np.array(x, copy=True), {})
+        vis = cached[1]
+        ids = range(len(x)) if ids is None else ids
+        for i in ids:
+            if i not in vis:
+                vis[i] = visibility(self.env, x[i])
+        return [vis[i] for i in ids]
+
+    @property
+    def in_play(self) -> np.ndarray | None:
+        """Indices of the robots in play, or ``None`` when every robot is (no event has changed that)."""
+        return None if self.alive.all() else np.flatnonzero(self.alive)
+
+    def fire_due(self) -> None:
+        """Fire the scheduled events due at the current control step (see :mod:`controllers.events`),
+        noting H just before and just after each; a failed robot stops at once."""
+        due = self.schedule.due(self.steps, self.config.ctrl_dt, len(self._fired))
+        for k in due:
+            e = self.schedule.events[k]
+            x = self.positions
+            before = self._coverage_in_play(x)
+            self.alive[e.robot] = e.kind != FAIL
+            if e.kind == FAIL:
+                self.data.qvel[self._vadr[e.robot]] = 0.0
+                self.data.ctrl[self._act[e.robot]] = 0.0
+            after = self._coverage_in_play(x)
+            self._fired.append(FiredEvent(e.time, e.robot, e.kind, self.time, before, after))
+
+    def _coverage_in_play(self, x) -> float:
+        live = np.flatnonzero(self.alive)
+        if not len(live):
+            return 0.0
+        vis = self._analytic_visibility(x, live)
+        return float(coverage(self.env, x[live], self.radii[live], self.config.density, vis))
 
     def _check_inside(self, x):
         for i, p in enumerate(x):
@@ -392,21 +446,13 @@ class World:
         import mujoco  # lazy: importing sim.world (scenario checks, sim.viz) must not load MuJoCo
 
         t0 = time.perf_counter()
+        self.fire_due()
         x = self.positions
         self._check_inside(x)
-        vis = self.sense(x)
+        live = self.in_play
+        vis = self.sense(x, live)
         t1 = time.perf_counter()
-        u = np.empty((self.n, 2))
-        density = self.config.density
-        for i in range(self.n):
-            view = local_view(self.env, x, self.radii, i, density, vis, period=self.config.ctrl_dt)
-            ui = np.asarray(self.controller(view), dtype=float)
-            if ui.shape != (2,) or not np.isfinite(ui).all():
-                raise WorldError(
-                    f"robot {i}: controller {self.controller!r} returned {ui.tolist()!r} at "
-                    f"t = {self.time:.6g} s, not a finite velocity (u_x, u_y)"
-                )
-            u[i] = ui
+        u = self._controls(x, vis, live)
         t2 = time.perf_counter()
         self.data.ctrl[self._act] = u
         before = [w.number for w in self.data.warning]
@@ -427,6 +473,30 @@ class World:
         tm.steps += 1
         tm.per_step.append((t1 - t0, t2 - t1, t3 - t2))
         return self.positions
+
+    def _controls(self, x, vis, live) -> np.ndarray:
+        """u_i of every robot: the law on the views of the robots in play (``live``; ``None``: all), 0 for
+        the rest.  A view holds the robots' own ids (``index``, ``neighbour_ids``)."""
+        density = self.config.density
+        if live is None:
+            u = np.empty((self.n, 2))
+            xs, rs, ids = x, self.radii, range(self.n)
+        else:
+            u = np.zeros((self.n, 2))
+            xs, rs, ids = x[live], self.radii[live], live
+        for k, i in enumerate(ids):
+            view = local_view(self.env, xs, rs, k, density, vis, period=self.config.ctrl_dt)
+            if live is not None:
+                nb = tuple(int(live[j]) for j in view.neighbour_ids)
+                view = dataclasses.replace(view, index=int(i), neighbour_ids=nb)
+            ui = np.asarray(self.controller(view), dtype=float)
+            if ui.shape != (2,) or not np.isfinite(ui).all():
+                raise WorldError(
+                    f"robot {i}: controller {self.controller!r} returned {ui.tolist()!r} at "
+                    f"t = {self.time:.6g} s, not a finite velocity (u_x, u_y)"
+                )
+            u[i] = ui
+        return u
 
     def _hold_point_robots(self) -> None:
         """Put every robot that a contact let pass ∂A back on ∂A (see :func:`hold_on_boundary`).
@@ -459,10 +529,26 @@ class World:
 
     def _record(self, x):
         # scored with the true, analytic visibility whatever the robots sense
+        live = self.in_play
+        if live is not None:
+            return self._record_in_play(x, live)
         vis = self._analytic_visibility(x)
         h = coverage(self.env, x, self.radii, self.config.density, vis)
         cs = cells(self.env, x, self.radii, vis)
         return h, np.array([c.area for c in cs]), tuple(tuple(int(j) for j in c.neighbours) for c in cs)
+
+    def _record_in_play(self, x, live):
+        """H, |W_i| and D_i^r of the robots in play ``live``; a robot out of play has no cell (area 0)."""
+        areas = np.zeros(self.n)
+        nbs = [()] * self.n
+        if not len(live):
+            return 0.0, areas, tuple(nbs)
+        vis = self._analytic_visibility(x, live)
+        h = coverage(self.env, x[live], self.radii[live], self.config.density, vis)
+        for i, c in zip(live, cells(self.env, x[live], self.radii[live], vis), strict=True):
+            areas[i] = c.area
+            nbs[i] = tuple(int(live[j]) for j in c.neighbours)
+        return h, areas, tuple(nbs)
 
     def run(self, duration: float, progress=None) -> Recording:
         """Run for ``duration`` simulated seconds from the current state; return the recording.
@@ -474,9 +560,12 @@ class World:
             raise InvalidParameter(f"duration must be a non-negative number of seconds, got {duration!r}")
         total = round(duration / self.config.ctrl_dt)
         start = time.perf_counter()
-        times, pos, cov, areas, nbs = [], [], [], [], []
+        times, pos, cov, areas, nbs, alive = [], [], [], [], [], []
+        first_event = len(self._fired)
 
         def record():
+            self.fire_due()
+            alive.append(self.alive.copy())
             x = self.positions
             self._check_inside(x)
             h, a, nb = self._record(x)
@@ -493,7 +582,10 @@ class World:
                 record()
             if progress is not None:
                 progress(s, total)
+        events = self.schedule.events
         return Recording(
+            alive=np.array(alive).reshape(-1, self.n) if events else None,
+            events=tuple(self._fired[first_event:]),
             env=self.env,
             radii=self.radii.copy(),
             times=np.array(times),
@@ -501,7 +593,7 @@ class World:
             coverage=np.array(cov),
             cell_areas=np.array(areas).reshape(-1, self.n),
             neighbours=tuple(nbs),
-            max_coverage=float(max_coverage(self.env, self.radii)),
+            max_coverage=float(max_coverage(self.env, self.radii[self.alive])),
             warnings=self.warnings,
             controller=repr(self.controller),
             wall_seconds=time.perf_counter() - start,
@@ -511,3 +603,13 @@ class World:
             ctrl_dt=self.config.ctrl_dt,
             seed=int(self.config.seed),
         )
+
+
+def _with_joins(positions, radii, schedule: Schedule):
+    """The initial positions and radii with those of the joining robots appended, in id order."""
+    joins = schedule.joins
+    if not joins:
+        return positions, radii
+    x = np.concatenate([np.asarray(positions, float).reshape(-1, 2), [e.position for e in joins]])
+    r = np.concatenate([np.asarray(radii, float).reshape(-1), [e.radius for e in joins]])
+    return x, r

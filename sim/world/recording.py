@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from dataclasses import dataclass
@@ -13,7 +14,43 @@ from sim.errors import InvalidInput
 from sim.geometry import Environment
 from sim.io import atomic_path
 
-__all__ = ["Recording"]
+__all__ = ["FiredEvent", "Recording"]
+
+
+@dataclass(frozen=True)
+class FiredEvent:
+    """A robot event as it happened: scheduled at ``time``, fired at ``fired_at`` (the first control
+    step at or after it), and H just before and just after it, at the same positions.
+
+    Examples
+    --------
+    >>> e = FiredEvent(10.0, 3, "fail", 10.0, 0.62, 0.55)
+    >>> FiredEvent.from_json(e.to_json()) == e
+    True
+    """
+
+    time: float
+    robot: int
+    kind: str
+    fired_at: float
+    coverage_before: float
+    coverage_after: float
+
+    def to_json(self) -> dict:
+        """The event as a JSON table (metrics.json, trajectory.npz's metadata)."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_json(cls, table: dict) -> FiredEvent:
+        """The event of a table written by :meth:`to_json`."""
+        return cls(
+            time=float(table["time"]),
+            robot=int(table["robot"]),
+            kind=str(table["kind"]),
+            fired_at=float(table["fired_at"]),
+            coverage_before=float(table["coverage_before"]),
+            coverage_after=float(table["coverage_after"]),
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -42,6 +79,15 @@ class Recording:
         Wall-clock time of the run.
     sensing, rays, sim_dt, ctrl_dt, seed
         The world's configuration.
+    alive : ndarray of bool, shape (T, n), or None
+        Which robots were in play at each record (:mod:`controllers.events`): a
+        failed robot, or one that has not joined yet, is not (its position is
+        where it stopped, or where it will join; its cell area is 0 and its
+        neighbour set empty).  ``None``: a run without events, every robot in play.
+    events : tuple of FiredEvent
+        The failures and arrivals that fired during the run, in order.
+
+    With events, ``max_coverage`` is C_max of the robots in play at the end.
     """
 
     env: Environment
@@ -60,6 +106,15 @@ class Recording:
     sim_dt: float = math.nan
     ctrl_dt: float = math.nan
     seed: int = 0
+    alive: np.ndarray | None = None
+    events: tuple = ()
+
+    @property
+    def alive_mask(self) -> np.ndarray:
+        """:attr:`alive` as a (T, n) array, every robot in play if there were no events."""
+        if self.alive is not None:
+            return self.alive
+        return np.ones(self.positions.shape[:2], dtype=bool)
 
     def save(self, path) -> Path:
         """Write the recording to ``path`` (.npz), atomically; return the path.
@@ -88,6 +143,10 @@ class Recording:
             "ctrl_dt": self.ctrl_dt,
             "seed": self.seed,
         }
+        extra = {}
+        if self.alive is not None:  # a run without events writes the file it always wrote
+            meta["events"] = [e.to_json() for e in self.events]
+            extra["alive"] = np.asarray(self.alive, dtype=bool)
         with atomic_path(path) as tmp, open(tmp, "wb") as fh:
             np.savez(
                 fh,
@@ -97,6 +156,7 @@ class Recording:
                 coverage=self.coverage,
                 cell_areas=self.cell_areas,
                 meta=np.array(json.dumps(meta)),
+                **extra,
             )
         return path
 
@@ -107,6 +167,7 @@ class Recording:
         try:
             with np.load(path, allow_pickle=False) as z:
                 arrays = {k: z[k] for k in ("radii", "times", "positions", "coverage", "cell_areas")}
+                arrays["alive"] = z["alive"] if "alive" in z.files else None
                 meta = json.loads(str(z["meta"]))
         except (OSError, KeyError, ValueError) as exc:
             raise InvalidInput(f"{path}: not a recording saved by Recording.save ({exc})") from None
@@ -133,5 +194,6 @@ class Recording:
             sim_dt=float(meta["sim_dt"]),
             ctrl_dt=float(meta["ctrl_dt"]),
             seed=int(meta["seed"]),
+            events=tuple(FiredEvent.from_json(e) for e in (meta["events"] if "events" in meta else ())),
             **arrays,
         )
