@@ -58,7 +58,7 @@ class RobotEvent:
 
 
 def _fault(k: int, key: str, msg: str) -> InvalidParameter:
-    return InvalidParameter("events", f"[{k}].{key}", msg)
+    return InvalidParameter("robot events", f"events[{k}].{key}", msg)
 
 
 @dataclass(frozen=True)
@@ -71,7 +71,7 @@ class Schedule:
     >>> Schedule(3, (RobotEvent(1.0, 1, "fail"), RobotEvent(2.0, 1, "fail")))
     Traceback (most recent call last):
     ...
-    sim.errors.InvalidParameter: events [1].robot: robot 1 already failed (events[0])
+    sim.errors.InvalidParameter: robot events: events[1].robot robot 1 already failed (events[0])
     """
 
     n: int
@@ -98,13 +98,11 @@ class Schedule:
                         f"a join adds robot {total} (the next id after robots 0-{total - 1}), got {e.robot}",
                     )
                 if e.position is None or e.radius is None:
-                    raise _fault(k, "position" if e.position is None else "radius", "a join needs it")
+                    raise _fault(k, "position" if e.position is None else "radius", "is required for a join")
                 total += 1
             else:
                 if e.position is not None or e.radius is not None:
-                    raise _fault(
-                        k, "position" if e.position is not None else "radius", "only a join takes it"
-                    )
+                    raise _fault(k, "position" if e.position is not None else "radius", "is only for a join")
                 if not 0 <= e.robot < total:
                     raise _fault(k, "robot", f"robot {e.robot} does not exist ({total} robots)")
                 if e.robot in failed:
@@ -120,6 +118,23 @@ class Schedule:
     def n_total(self) -> int:
         """Every robot of the run: the initial ones and the joined ones."""
         return self.n + len(self.joins)
+
+    def with_joins(self, positions, radii) -> tuple[np.ndarray, np.ndarray]:
+        """The initial positions and radii with the joining robots' appended, in id order (unchanged
+        without joins).
+
+        Examples
+        --------
+        >>> s = Schedule(1, (RobotEvent(1.0, 1, "join", (0.2, 0.3), 0.5),))
+        >>> [a.tolist() for a in s.with_joins([(0.5, 0.5)], [0.4])]
+        [[[0.5, 0.5], [0.2, 0.3]], [0.4, 0.5]]
+        """
+        joins = self.joins
+        if not joins:
+            return positions, radii
+        x = np.concatenate([np.asarray(positions, float).reshape(-1, 2), [e.position for e in joins]])
+        r = np.concatenate([np.asarray(radii, float).reshape(-1), [e.radius for e in joins]])
+        return x, r
 
     def initial_alive(self) -> np.ndarray:
         """Which robots are in play at t = 0 before any event: the initial ones."""

@@ -14,6 +14,7 @@ import numba
 import numpy as np
 
 from controllers.base import local_views, validate_robots
+from controllers.events import FAIL, RobotEvent, Schedule
 from sim.errors import InvalidParameter
 from sim.geometry.environment import Environment
 from sim.geometry.geodesic import pinches
@@ -154,11 +155,17 @@ def _short_of_pinches(env: Environment, x: np.ndarray, end: np.ndarray) -> np.nd
 
 @dataclass(frozen=True, eq=False)
 class Rollout:
-    """Positions (T, n, 2) and H (T,) of a kinematic rollout."""
+    """Positions (T, n, 2) and H (T,) of a kinematic rollout.
+
+    With events, ``alive`` (T, n) says which robots were in play at each step, and ``fired`` holds
+    ``(event index, step, H just before, H just after)`` for each event; ``None`` and ``()`` without.
+    """
 
     positions: np.ndarray
     coverage: np.ndarray
     dt: float
+    alive: np.ndarray | None = None
+    fired: tuple = ()
 
 
 def rollout(
@@ -170,11 +177,15 @@ def rollout(
     steps: int,
     dt: float = 0.025,
     density: Density | None = None,
+    events: Schedule | tuple[RobotEvent, ...] = (),
 ) -> Rollout:
     """Integrate eq. (1), x_i ← x_i + dt·u_i, each u_i from robot i's local view.
 
     A step is stopped where it would cross ∂A.  Near reflex vertices the law
     itself limits its speed (``max_turn_rate`` of the paper's controller).
+    ``events`` are robot failures and arrivals, fired as the world fires them
+    (:mod:`controllers.events`): the robots out of play stay put and are left
+    out of the views and of H.
 
     Examples
     --------
@@ -186,6 +197,12 @@ def rollout(
     """
     if not (dt > 0 and math.isfinite(dt)):
         raise InvalidParameter("rollout", "dt", f"must be positive, got {dt!r}")
+    schedule = (
+        events if isinstance(events, Schedule) else Schedule(len(np.reshape(positions, (-1, 2))), events)
+    )
+    if schedule.events:
+        x, r = validate_robots(env, *schedule.with_joins(positions, radii))
+        return _rollout_events(env, x, r, controller, steps, dt, density, schedule)
     x, r = validate_robots(env, positions, radii)
     # one visibility polygon per robot per step, shared by H and the local views
     vis = [visibility(env, p) for p in x]
@@ -200,3 +217,43 @@ def rollout(
         xs.append(x.copy())
         hs.append(coverage(env, x, r, density, vis))
     return Rollout(np.array(xs), np.array(hs), dt)
+
+
+def _rollout_events(env, x, r, controller, steps, dt, density, schedule: Schedule) -> Rollout:
+    """:func:`rollout` with failures and arrivals: the law and H see the robots in play only."""
+    alive = schedule.initial_alive()
+    fired: list = []
+
+    def h_of(x, vis):
+        live = np.flatnonzero(alive)
+        if not len(live):
+            return 0.0
+        return coverage(env, x[live], r[live], density, [vis[i] for i in live])
+
+    def fire(step, x, vis):
+        for k in schedule.due(step, dt, len(fired)):
+            e = schedule.events[k]
+            before = h_of(x, vis)
+            alive[e.robot] = e.kind != FAIL
+            fired.append((k, step, before, h_of(x, vis)))
+
+    vis = [visibility(env, p) for p in x]
+    fire(0, x, vis)
+    xs, hs, lives = [x.copy()], [h_of(x, vis)], [alive.copy()]
+    for s in range(steps):
+        fire(s, x, vis)
+        live = np.flatnonzero(alive)
+        if len(live):
+            views = local_views(
+                env, x[live], r[live], density, visibilities=[vis[i] for i in live], period=dt
+            )
+            x = x.copy()
+            for i, v in zip(live, views, strict=True):
+                u = np.asarray(controller(v), dtype=float).reshape(2)
+                x[i] = clip_step(env, x[i], dt * u)
+            vis = [visibility(env, p) for p in x]
+        fire(s + 1, x, vis)
+        xs.append(x.copy())
+        hs.append(h_of(x, vis))
+        lives.append(alive.copy())
+    return Rollout(np.array(xs), np.array(hs), dt, np.array(lives), tuple(fired))

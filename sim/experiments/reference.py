@@ -69,6 +69,16 @@ _TABLES = (
     ("density", schema.DensitySpec, "The importance density φ of eq. (2)."),
     ("density.components", schema.GaussianSpec, "One isotropic component of a Gaussian mixture."),
     ("video", schema.VideoSpec, "The video `python -m sim run` renders."),
+    (
+        "events",
+        schema.EventSpec,
+        "Robot failures and arrivals (optional), listed in time order.  Robots 0 … n−1 are those of "
+        "`[robots]`; the k-th join adds robot n + k.  An event fires at the first control step at or "
+        "after its time.  A failed robot stops where it is (the robots are points that never collide, "
+        "so it is no obstacle), senses and broadcasts no more (it is in no other robot's view) and its "
+        "disc leaves H; a joined robot appears at its position and runs the same law.  A robot fails "
+        "at most once.",
+    ),
 )
 
 _UNITS_KEY = hasattr(Environment, "units") or "units" in {f.name for f in dataclasses.fields(Environment)}
@@ -249,7 +259,7 @@ def scenario_reference() -> str:
         "",
     ]
     for name, cls, what in _TABLES:
-        header = f"[[{name}]]" if name == "density.components" else f"[{name}]"
+        header = f"[[{name}]]" if name in ("density.components", "events") else f"[{name}]"
         lines += [f"## `{header}`", "", what, ""]
         lines += [*_rows(("key", "default", "unit", "meaning"), _spec_rows(cls)), ""]
         if name == "controller":

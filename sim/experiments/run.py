@@ -34,7 +34,7 @@ from sim.errors import InvalidInput, ScenarioError, UsageError
 from sim.experiments.scenario import Scenario, parse_scenario, to_toml
 from sim.geometry import cells, max_coverage
 from sim.io import Progress, atomic_write_text, write_json
-from sim.world import Recording, World, WorldConfig
+from sim.world import FiredEvent, Recording, World, WorldConfig
 
 __all__ = [
     "ENGINES",
@@ -92,6 +92,7 @@ def build_world(scenario: Scenario, *, record_every: int = 1) -> World:
             scenario.robots.effective_radii,
             scenario.controller.make(env),
             config=config,
+            events=scenario.schedule,
         )
     except ValueError as exc:
         raise ScenarioError(f"{scenario.source or scenario.name}: {exc}") from None
@@ -123,14 +124,37 @@ def headless_recording(scenario: Scenario, engine: str = "world", record_every: 
     density = scenario.density.make(env)
     steps = round(run.duration / run.ctrl_dt)
     t0 = time.perf_counter()
-    ro = rollout(env, x0, r, scenario.controller.make(env), steps=steps, dt=run.ctrl_dt, density=density)
+    schedule = scenario.schedule
+    ro = rollout(
+        env,
+        x0,
+        r,
+        scenario.controller.make(env),
+        steps=steps,
+        dt=run.ctrl_dt,
+        density=density,
+        events=schedule,
+    )
+    x0, r = schedule.with_joins(x0, r)
     keep = sorted(set(range(0, steps + 1, record_every)) | {steps})
     areas, nbs = [], []
     for k in keep:
-        cs = cells(env, ro.positions[k], r)
-        areas.append([c.area for c in cs])
-        nbs.append(tuple(tuple(int(j) for j in c.neighbours) for c in cs))
+        live = np.arange(len(r)) if ro.alive is None else np.flatnonzero(ro.alive[k])
+        a, nb = np.zeros(len(r)), [()] * len(r)
+        if len(live):
+            for i, c in zip(live, cells(env, ro.positions[k][live], r[live]), strict=True):
+                a[i] = c.area
+                nb[i] = tuple(int(live[j]) for j in c.neighbours)
+        areas.append(a)
+        nbs.append(tuple(nb))
+    fired = [schedule.events[k] for k, *_ in ro.fired]
     return Recording(
+        alive=None if ro.alive is None else ro.alive[keep],
+        events=tuple(
+            FiredEvent(e.time, e.robot, e.kind, step * run.ctrl_dt, before, after)
+            for e, (_, step, before, after) in zip(fired, ro.fired, strict=True)
+        ),
+        max_coverage=float(max_coverage(env, r if ro.alive is None else r[ro.alive[-1]])),
         env=env,
         radii=np.asarray(r, dtype=float),
         times=np.asarray(keep, dtype=float) * run.ctrl_dt,
@@ -138,7 +162,6 @@ def headless_recording(scenario: Scenario, engine: str = "world", record_every: 
         coverage=ro.coverage[keep],
         cell_areas=np.asarray(areas, dtype=float).reshape(len(keep), len(r)),
         neighbours=tuple(nbs),
-        max_coverage=float(max_coverage(env, r)),
         controller=repr(scenario.controller.make(env)),
         wall_seconds=time.perf_counter() - t0,
         sensing="analytic",
@@ -225,6 +248,9 @@ def join_recordings(parts: Sequence[Recording]) -> Recording | None:
         coverage=np.concatenate([first.coverage] + [p.coverage[1:] for p in rest]),
         cell_areas=np.concatenate([first.cell_areas] + [p.cell_areas[1:] for p in rest]),
         neighbours=tuple(first.neighbours) + tuple(nb for p in rest for nb in p.neighbours[1:]),
+        alive=None if first.alive is None else np.concatenate([first.alive] + [p.alive[1:] for p in rest]),
+        events=tuple(e for p in parts for e in p.events),
+        max_coverage=parts[-1].max_coverage,
         warnings=parts[-1].warnings,
         wall_seconds=float(sum(p.wall_seconds for p in parts)),
     )
@@ -240,7 +266,9 @@ def metrics_of(recording: Recording, scenario: Scenario, *, interrupted: bool = 
     ``controller`` (kind and parameters), ``warnings`` (MuJoCo), the run
     settings, ``world`` (the MuJoCo world as simulated: the body radius used, the
     contact model, the wall sizes), ``units`` (the environment's length unit,
-    ``null`` if it names none), ``interrupted`` and ``timing`` (seconds per phase).
+    ``null`` if it names none), ``interrupted``, ``timing`` (seconds per phase) and ``events``
+    (every robot failure and arrival that fired: its time, robot, kind, the time it fired at, and H
+    just before and just after it).
 
     Examples
     --------
@@ -263,7 +291,7 @@ def metrics_of(recording: Recording, scenario: Scenario, *, interrupted: bool = 
         "ctrl_dt": scenario.run.ctrl_dt,
         "sensing": scenario.run.sensing,
         "rays": scenario.run.rays if scenario.run.sensing == "rays" else 0,
-        "world": scenario.world.resolved(scenario.env, scenario.robots.positions_array, scenario.run.sim_dt),
+        "world": scenario.world.resolved(scenario.env, _all_positions(scenario), scenario.run.sim_dt),
         "units": getattr(scenario.env, "units", None),
         "duration": scenario.run.duration,
         "simulated_seconds": float(recording.times[-1]) if len(recording.times) else 0.0,
@@ -277,7 +305,14 @@ def metrics_of(recording: Recording, scenario: Scenario, *, interrupted: bool = 
         "wall_seconds": float(recording.wall_seconds),
         "warnings": [str(w) for w in (recording.warnings or ())],
         "timing": timing or {},
+        "events": [e.to_json() for e in recording.events],
     }
+
+
+def _all_positions(scenario: Scenario) -> np.ndarray:
+    """The starts and the join positions: every position the world's bodies start at."""
+    joins = [e.position for e in scenario.schedule.joins]
+    return np.concatenate([scenario.robots.positions_array, np.reshape(joins, (-1, 2))])
 
 
 @dataclass(frozen=True)

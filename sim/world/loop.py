@@ -298,7 +298,7 @@ class World:
         schedule = (
             events if isinstance(events, Schedule) else Schedule(len(np.reshape(positions, (-1, 2))), events)
         )
-        x, r = check_robots(env, *_with_joins(positions, radii, schedule), options)
+        x, r = check_robots(env, *schedule.with_joins(positions, radii), options)
         if len(x) == 0:
             raise InvalidRobots("a world needs at least one robot")
         self.schedule = schedule
@@ -603,13 +603,3 @@ class World:
             ctrl_dt=self.config.ctrl_dt,
             seed=int(self.config.seed),
         )
-
-
-def _with_joins(positions, radii, schedule: Schedule):
-    """The initial positions and radii with those of the joining robots appended, in id order."""
-    joins = schedule.joins
-    if not joins:
-        return positions, radii
-    x = np.concatenate([np.asarray(positions, float).reshape(-1, 2), [e.position for e in joins]])
-    r = np.concatenate([np.asarray(radii, float).reshape(-1), [e.radius for e in joins]])
-    return x, r

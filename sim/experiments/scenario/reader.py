@@ -15,6 +15,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from controllers.events import EVENT_KINDS, JOIN, Schedule
 from sim.errors import InvalidEnvironment, InvalidParameter, ScenarioError
 from sim.experiments.scenario.schema import (
     AUTO,
@@ -22,6 +23,7 @@ from sim.experiments.scenario.schema import (
     MAX_FPS,
     ControllerSpec,
     DensitySpec,
+    EventSpec,
     GaussianSpec,
     RobotsSpec,
     RunSpec,
@@ -345,6 +347,7 @@ def _from_table(data: dict, *, source, base, check_controller: bool, label: str 
     density = _parse_density(top.table("density", {}))
     video = _parse_video(top.table("video", {}))
     world = _parse_world(top.table("world", {}), run.sim_dt)
+    events = _parse_events(top, env, robots, run.duration)
     top.done()
 
     scenario = Scenario(
@@ -357,6 +360,7 @@ def _from_table(data: dict, *, source, base, check_controller: bool, label: str 
         video=video,
         world=world,
         description=description,
+        events=events,
         source=source,
         env=env,
     )
@@ -454,6 +458,44 @@ def _radius(r, key: str, t: _Table) -> float:
     if not (math.isfinite(r) and r > 0):
         raise t.error(key, f'must be a positive number or "inf", got {r}')
     return float(r)
+
+
+def _parse_events(top: _Table, env: Environment, robots: RobotsSpec, duration: float) -> tuple:
+    """``[[events]]``: each entry's keys type-checked here, the schedule's rules by
+    :class:`controllers.events.Schedule`, restated at the entry's key."""
+    raw = top.raw("events", [])
+    if not isinstance(raw, list):
+        raise top.error("events", f"must be an array of tables [[events]], got {_kind(raw)}")
+    events = []
+    for k, entry in enumerate(raw):
+        t = _Table(entry, f"events[{k}]", top.label)
+        time = t.number("time")
+        if not 0 <= time <= duration:
+            raise t.error(
+                t.dotted("time"), f"must be between 0 and run.duration = {duration:g} s, got {time:g}"
+            )
+        robot = t.integer("robot", minimum=0)
+        kind = t.string("kind", choices=EVENT_KINDS)
+        position = radius = None
+        if kind == JOIN:
+            p = t.raw("position")
+            if not isinstance(p, list) or len(p) != 2:
+                raise t.error(t.dotted("position"), f"must be an [x, y] pair, got {_kind(p)}")
+            position = tuple(_number(c, t.dotted("position"), t) for c in p)
+            if not env.contains(position):
+                raise t.error(
+                    t.dotted("position"),
+                    f"robot {robot} at {list(position)} is outside the environment {env.name!r}",
+                )
+            radius = _radius(t.raw("radius"), t.dotted("radius"), t)
+        t.done()
+        events.append(EventSpec(time=time, robot=robot, kind=kind, position=position, radius=radius))
+    events = tuple(events)
+    try:
+        Schedule(robots.n, tuple(e.event(robots.radii_scale) for e in events))
+    except InvalidParameter as exc:
+        raise top.error(exc.key, exc.reason) from None
+    return events
 
 
 def _parse_controller(t: _Table) -> ControllerSpec:

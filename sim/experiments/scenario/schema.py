@@ -47,6 +47,12 @@ here and written out in full by :func:`sim.experiments.scenario.to_toml`::
     size = [1280, 720]                    # width, height in pixels (even numbers)
     speed = 1.0                           # simulated seconds per second of video
 
+    [[events]]                            # optional; robot failures and arrivals, in time order
+    time = 10.0                           # s, fires at the first control step at or after it
+    robot = 1                             # a robot of [robots] (0-based)
+    kind = "fail"                         # or "join": robot = n + k for the k-th join,
+                                          # with position = [x, y] and radius = 0.4
+
 Every key, with its default, unit and meaning, is in ``docs/scenario.md``,
 generated from these dataclasses (:mod:`sim.experiments.reference`); each
 field's ``metadata`` holds its description.  Reading a file
@@ -58,6 +64,7 @@ gives a file that reads back to an equal :class:`Scenario`.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -67,6 +74,7 @@ from typing import Any
 import numpy as np
 
 import controllers
+from controllers.events import RobotEvent, Schedule
 from sim.geometry import Environment, gaussian_mixture
 from sim.world import DEFAULT_OPTIONS, MJCFOptions, WorldConfig, resolved
 
@@ -78,6 +86,7 @@ __all__ = [
     "VIDEO_SIDES",
     "ControllerSpec",
     "DensitySpec",
+    "EventSpec",
     "GaussianSpec",
     "RobotsSpec",
     "RunSpec",
@@ -297,6 +306,50 @@ class VideoSpec:
     speed: float = key("Simulated seconds per second of video.", default=1.0)
 
 
+@dataclass(frozen=True)
+class EventSpec:
+    """A robot failure or arrival (an entry of ``[[events]]``); see :mod:`controllers.events`.
+
+    Robots ``0 … n−1`` are those of ``[robots]``; the k-th join (events are
+    listed in time order) adds robot ``n + k``, and its ``robot`` key must say
+    so.  An event fires at the first control step at or after its time.
+
+    Examples
+    --------
+    >>> EventSpec(5.0, 2, "join", (0.5, 0.5), 0.4).event(radii_scale=0.5)
+    RobotEvent(time=5.0, robot=2, kind='join', position=(0.5, 0.5), radius=0.2)
+    """
+
+    time: float = key("When the event happens: 0 <= time <= run.duration; events in time order.", "s")
+    robot: int = key(
+        "The robot: an index into robots.positions for a fail (or a joined robot's id); for a join, "
+        "the new robot's id, n + k for the k-th join (n robots in [robots]).",
+    )
+    kind: str = key(
+        '"fail" (the robot stops, senses and broadcasts no more, its disc leaves H) or "join" (a new '
+        "robot appears and runs the same law).",
+    )
+    position: tuple[float, float] | None = key(
+        "A join's position, an [x, y] pair in A, clear of the walls.",
+        "length",
+        shown="— (join: required)",
+        default=None,
+    )
+    radius: float | None = key(
+        'A join\'s sensing radius: a positive number or "inf"; multiplied by robots.radii_scale.',
+        "length",
+        shown="— (join: required)",
+        default=None,
+    )
+
+    def event(self, radii_scale: float = 1.0) -> RobotEvent:
+        """The :class:`controllers.events.RobotEvent` of this entry, its radius scaled as the robots'."""
+        r = self.radius
+        if r is not None and not math.isinf(r):
+            r = r * radii_scale
+        return RobotEvent(self.time, self.robot, self.kind, self.position, r)
+
+
 def _auto(value):
     return AUTO if value is None else value
 
@@ -433,8 +486,15 @@ class Scenario:
     video: VideoSpec = key("The video of the run.", default=VideoSpec())
     world: WorldSpec = key("The MuJoCo world: robot bodies, walls and contacts.", default=WorldSpec())
     description: str = key("Free text, shown by `python -m sim list`.", default="")
+    events: tuple[EventSpec, ...] = key("Robot failures and arrivals, `[[events]]`.", default=())
     source: Path | None = field(default=None, compare=False)
     env: Environment | None = field(default=None, compare=False, repr=False)
+
+    @property
+    def schedule(self) -> Schedule:
+        """The events as the world runs them (:class:`controllers.events.Schedule`)."""
+        scale = self.robots.radii_scale
+        return Schedule(self.robots.n, tuple(e.event(scale) for e in self.events))
 
     @property
     def origin(self) -> str:

@@ -49,7 +49,7 @@ def to_dict(scenario: Scenario, environment: str | None = None) -> dict:
         density["components"] = [
             {"mean": list(c.mean), "sigma": c.sigma, "weight": c.weight} for c in scenario.density.components
         ]
-    return {
+    table = {
         "name": scenario.name,
         "description": scenario.description,
         "environment": environment if environment is not None else str(scenario.environment),
@@ -69,6 +69,18 @@ def to_dict(scenario: Scenario, environment: str | None = None) -> dict:
         },
         "world": scenario.world.table(),
     }
+    if scenario.events:  # a scenario without events writes the file it always wrote
+        table["events"] = [_event_table(e) for e in scenario.events]
+    return table
+
+
+def _event_table(e) -> dict:
+    """One ``[[events]]`` entry; a fail has no position or radius."""
+    entry = {"time": e.time, "robot": e.robot, "kind": e.kind}
+    if e.position is not None:
+        entry["position"] = list(e.position)
+        entry["radius"] = radius_value(e.radius)
+    return entry
 
 
 def to_toml(scenario: Scenario, environment: str | None = None) -> str:
