@@ -202,6 +202,18 @@ def _extras(name: str, summary: dict) -> list[str]:
             for r in summary["rows"]
         ]
         lines.append("")
+    if "failures" in summary:
+        f = summary["failures"]
+        lines += [
+            f"Coverage around the failure of robots {', '.join(map(str, f['failed']))} at t = {f['time']:g} s:",
+            "",
+            "| H just before | H just after | H at the end | recovered | C_max of the survivors | H at the end, "
+            "no failure |",
+            "|---|---|---|---|---|---|",
+            f"| {f['before']:.4f} | {f['after']:.4f} | {f['end']:.4f} | {percent(f['recovered'])} of the loss "
+            f"| {f['survivors_max_coverage']:.4f} | {f['intact_end']:.4f} |",
+            "",
+        ]
     if summary.get("placements"):
         lines += ["Other placements of the added nodes (sensitivity, full mode):", ""]
         lines += [f"- {p['placement']}: {percent(p['final_coverage'])}" for p in summary["placements"]]

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from sim.experiments.claims import BY_CONSTRUCTION, CHECK, Context, Loaded, robustness
+from sim.experiments.failures import failure_study
 from sim.experiments.report import write_report
 from sim.experiments.studies import QUICK, Mode, Redrawn, Study, hall_studies, study4, study5
 from sim.experiments.study3 import fig19, study3, table1
@@ -46,7 +47,15 @@ DEFAULT_OUT = Path("reproduce")
 MODES = {"quick": Mode("quick", 3), "full": Mode("full", 10)}
 """The modes and their number of re-drawn reconstructions per claim."""
 
-STUDIES: tuple[Study, ...] = (*hall_studies(), study3(), study4(), study5(), fig19(), table1())
+STUDIES: tuple[Study, ...] = (
+    *hall_studies(),
+    study3(),
+    study4(),
+    study5(),
+    fig19(),
+    table1(),
+    failure_study(),
+)
 """Every study the reproduction runs, in report order; a new study is appended here."""
 
 FIGURES = {

@@ -161,7 +161,8 @@ def geometry_pool(fr, cells_fn, n_render: int, worker: bool | None):
     """The cell source for rendering ``n_render`` frames with ``fr``: a worker process or inline.
 
     ``worker=None`` picks the worker for at least :data:`POOL_MIN_FRAMES`
-    frames with the default cells (a custom ``cells_fn`` cannot be shipped).
+    frames with the default cells (a custom ``cells_fn`` cannot be shipped); a recording with
+    robot events (whose cells are those of the robots in play) has its cells computed inline.
     """
     if worker is None:
         worker = cells_fn is None and n_render >= POOL_MIN_FRAMES
@@ -169,6 +170,6 @@ def geometry_pool(fr, cells_fn, n_render: int, worker: bool | None):
         raise InvalidParameter(
             "a custom cells_fn runs in this process; it cannot be combined with worker=True"
         )
-    if worker and fr.style.cells:
+    if worker and fr.style.cells and fr.alive is None:  # the worker draws cells of every robot
         return ProcessGeometry(fr)
     return InlineGeometry()

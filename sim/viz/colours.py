@@ -10,7 +10,15 @@ from __future__ import annotations
 
 from sim.world.colours import robot_colors
 
-__all__ = ["CURVE_COLOURS", "END_COLOUR", "HOLE_COLOUR", "START_COLOUR", "robot_colors"]
+__all__ = [
+    "CURVE_COLOURS",
+    "END_COLOUR",
+    "FAILED_COLOUR",
+    "FAILED_RGB",
+    "HOLE_COLOUR",
+    "START_COLOUR",
+    "robot_colors",
+]
 
 CURVE_COLOURS = ("tab:red", "tab:green", "tab:blue", "tab:orange", "tab:purple", "tab:brown", "tab:pink")
 """Colours of the H(t) curves of one coverage figure, in order (Fig. 14 compares several runs)."""
@@ -23,3 +31,9 @@ END_COLOUR = "green"
 
 HOLE_COLOUR = "0.75"
 """Fill of the holes (obstacles) of A in the figures (a matplotlib grey level)."""
+
+FAILED_COLOUR = "0.45"
+"""Failed robots (a cross) and the failure lines of H(t) in the figures (a matplotlib grey level)."""
+
+FAILED_RGB = (115, 115, 115)
+"""The same grey as :data:`FAILED_COLOUR`, as 8-bit RGB for the video's overlays."""

@@ -14,6 +14,9 @@ mujoco_playground's renderer):
   time (one draw call instead of dozens of line segments);
 * its trajectory so far as a polyline of thin flat ``mjGEOM_BOX`` segments,
   simplified (Douglas-Peucker) to a fraction of a pixel;
+* in a run with robot events (``recording.alive``), a grey cross on every
+  failed robot, whose body is drawn grey; a robot that has not joined yet is
+  not drawn, and only the robots in play have cells and sensing circles;
 * then any extra hooks the caller passes (``overlays``).
 
 Why these choices (measured on the 2-core CPU machine, Mesa llvmpipe, 1280x720,
@@ -44,7 +47,7 @@ import numpy as np
 
 from sim.errors import InvalidParameter, RenderError
 from sim.geometry import cells
-from sim.viz.colours import robot_colors
+from sim.viz.colours import FAILED_RGB, robot_colors
 from sim.viz.shapes import cell_triangles, ring_mesh, simplify_indices
 from sim.world import build, resolved
 
@@ -282,6 +285,7 @@ class FrameRenderer:
         if self.positions.ndim != 3 or self.positions.shape[2] != 2 or len(self.positions) == 0:
             raise RenderError(f"recording.positions must have shape (T, n, 2), got {self.positions.shape}")
         self.n = self.positions.shape[1]
+        self.alive = None if recording.alive is None else np.asarray(recording.alive, dtype=bool)
         self.radii = np.asarray(recording.radii, dtype=float).reshape(-1)
         if len(self.radii) != self.n:
             raise RenderError(f"{self.n} robots in positions but {len(self.radii)} radii")
@@ -309,6 +313,7 @@ class FrameRenderer:
                 (self.style.cells, self._draw_cells),
                 (self.style.sensing, self._draw_sensing),
                 (self.style.trails, self._draw_trails),
+                (self.alive is not None, self._draw_failed),
             )
             if on
         ] + list(overlays)
@@ -474,9 +479,10 @@ class FrameRenderer:
         """Per robot, the triangles (m, 3, 2) of its cell at recording index ``k`` (cached)."""
         tris = self._cell_cache.get(k)
         if tris is None:
-            tris = cell_triangles(
-                self.cells_fn, self.recording.env, self.positions[k], self.radii, self.tolerance
-            )
+            on = np.ones(self.n, dtype=bool) if self.alive is None else self.alive[k]
+            env, x, r = self.recording.env, self.positions[k][on], self.radii[on]
+            live = cell_triangles(self.cells_fn, env, x, r, self.tolerance) if on.any() else []
+            tris = live if self.alive is None else _scatter(live, on)
             self.add_cells(k, tris)
         return tris
 
@@ -538,6 +544,8 @@ class FrameRenderer:
         dropped = 0
         xy = self.positions[k]
         for i, mid, rot, offset in self._rings:
+            if self.alive is not None and not self.alive[k, i]:
+                continue
             if g >= cap:
                 dropped += 1
                 continue
@@ -590,6 +598,42 @@ class FrameRenderer:
         scn.ngeom = g
         self.dropped_geoms += dropped
 
+    def _paint_in_play(self, k: int) -> None:
+        """The model's robot colours at recording index ``k``: failed robots grey, robots that have not
+        joined yet hidden (alpha 0), the others in their colours."""
+        seen = self.alive[: k + 1].any(axis=0)
+        grey = np.asarray(FAILED_RGB) / 255.0 / self.light_gain
+        for i in range(self.n):
+            rgba = self.overlay_colors[i].copy()
+            if seen[i] and not self.alive[k, i]:
+                rgba[:3] = np.clip(grey, 0.0, 1.0)
+            elif not seen[i]:
+                rgba[3] = 0.0
+            for g in self.poser.geoms_of(i):
+                self.model.geom_rgba[g] = rgba
+
+    def _draw_failed(self, scn, k: int) -> None:
+        """Overlay: a grey cross (two flat boxes) on every failed robot."""
+        mj = self._mj
+        _, _, BOX, _ = self._consts
+        failed = self.alive[: k + 1].any(axis=0) & ~self.alive[k]
+        arm = 2.0 * self.style.robot_px * self.pixel
+        size = np.array([arm, self._line_w, 1e-3 * self._line_w])
+        grey = np.r_[np.asarray(FAILED_RGB) / 255.0, 1.0].astype(np.float32)
+        g, cap = scn.ngeom, scn.maxgeom
+        h = math.sqrt(0.5)
+        for i in np.flatnonzero(failed):
+            x, y = self.positions[k, i]
+            for sn in (h, -h):
+                if g >= cap:
+                    self.dropped_geoms += 1
+                    continue
+                rot = np.array([h, -sn, 0.0, sn, h, 0.0, 0.0, 0.0, 1.0])
+                mj.mjv_initGeom(scn.geoms[g], BOX, size, np.array([x, y, 4 * self._z]), rot, grey)
+                scn.geoms[g].specular = 0.0
+                g += 1
+        scn.ngeom = g
+
     def prepare(self, k: int):
         """Geometry for recording index ``k`` that does not need GL (the cell triangles)."""
         return self.cell_triangles(k) if self.style.cells else None
@@ -604,6 +648,8 @@ class FrameRenderer:
             raise IndexError(f"frame {k} out of range for a recording of {len(self.positions)} samples")
         k = k % len(self.positions)
         self.poser.set(self.data, self.positions[k])
+        if self.alive is not None:
+            self._paint_in_play(k)
         mj.mj_forward(self.model, self.data)
         self.renderer.update_scene(self.data, camera=CAMERA_NAME, scene_option=self._option)
         self._frame_cells = prepared if prepared is not None else self.prepare(k)
@@ -654,3 +700,11 @@ def render_frame(
         recording, size=size, style=style, model_xml=model_xml, cells_fn=cells_fn, overlays=overlays
     ) as fr:
         return fr.render(index)
+
+
+def _scatter(live: list, alive: np.ndarray) -> list[np.ndarray]:
+    """Per robot, its cell triangles from those of the robots in play; none for the others."""
+    out = [np.zeros((0, 3, 2)) for _ in alive]
+    for i, t in zip(np.flatnonzero(alive), live, strict=True):
+        out[i] = t
+    return out

@@ -29,7 +29,7 @@ from sim.errors import InvalidInput
 from sim.geometry import cells as default_cells
 from sim.geometry import visibility_disc
 from sim.io import atomic_write_bytes, read_json
-from sim.viz.colours import CURVE_COLOURS, END_COLOUR, HOLE_COLOUR, START_COLOUR, robot_colors
+from sim.viz.colours import CURVE_COLOURS, END_COLOUR, FAILED_COLOUR, HOLE_COLOUR, START_COLOUR, robot_colors
 
 __all__ = [
     "CoverageCurve",
@@ -44,13 +44,16 @@ __all__ = [
 
 @dataclass(frozen=True, eq=False)
 class CoverageCurve:
-    """One H(t) curve: ``times`` (s), ``coverage`` H(t) as a fraction of A, and C_max (or ``None``)."""
+    """One H(t) curve: ``times`` (s), ``coverage`` H(t) as a fraction of A, and C_max (or ``None``);
+    ``events`` are the robot failures and arrivals of the run (:class:`sim.world.FiredEvent`), each
+    drawn as a vertical line at the time it fired."""
 
     label: str
     times: np.ndarray
     coverage: np.ndarray
     max_coverage: float | None = None
     color: str | None = None
+    events: tuple = ()
 
     def __post_init__(self):
         t = np.asarray(self.times, dtype=float).reshape(-1)
@@ -112,6 +115,7 @@ def coverage_figure(curves: Sequence[CoverageCurve], *, title: str | None = None
         ax.plot(c.times, c.coverage, "-", color=colour, lw=1.8, label=c.label)
         if len(c.times):
             tmax = max(tmax, float(c.times[-1]))
+    _draw_events(ax, [e for c in curves for e in c.events])
     for k, c in enumerate(curves):
         if c.max_coverage is None:
             continue
@@ -127,6 +131,25 @@ def coverage_figure(curves: Sequence[CoverageCurve], *, title: str | None = None
     if title:
         ax.set_title(title)
     return fig
+
+
+def _draw_events(ax, events) -> None:
+    """One vertical line per firing time: grey dashed for failures, green dotted for arrivals."""
+    seen = set()
+    for e in events:
+        fail = e.kind == "fail"
+        key = (round(e.fired_at, 9), fail)
+        if key in seen:
+            continue
+        label = None if any(f == fail for _, f in seen) else ("robot failure" if fail else "robot arrival")
+        seen.add(key)
+        ax.axvline(
+            e.fired_at,
+            ls="--" if fail else ":",
+            color=FAILED_COLOUR if fail else END_COLOUR,
+            lw=1.2,
+            label=label,
+        )
 
 
 def _path_of(geom):
@@ -212,6 +235,7 @@ def states_figure(
     colors=None,
     max_error: float | None = None,
     width: float = 12.0,
+    alive=None,
 ):
     """Fig. 9: (left) initial state, (middle) trajectories red start → green end, (right) final state.
 
@@ -227,6 +251,10 @@ def states_figure(
         last sample, filled translucent in the robot colours; omitted if ``None``.
     colors : array_like, shape (n, 4), optional
         Robot colours; by default :func:`sim.viz.colours.robot_colors`.
+    alive : array_like of bool, shape (T, n), optional
+        Which robots are in play at each sample (:attr:`sim.world.Recording.alive_mask`); by default
+        all.  The initial and final states draw the robots in play (and then ``cells_*`` hold their
+        cells only, in index order); the final state marks the failed ones with a grey cross.
 
     The sensing discs drawn are the visibility discs VP_i ∩ B_i (Def. 2),
     outlined in the robot colour.
@@ -243,19 +271,38 @@ def states_figure(
     aspect = (ymax - ymin) / max(xmax - xmin, 1e-12)
     fig = _figure(width, width / 3 * min(max(aspect, 0.3), 3.0) + 0.5)
     axes = fig.subplots(1, 3)
+    live = np.ones(x.shape[:2], dtype=bool) if alive is None else np.asarray(alive, dtype=bool)
     for ax, k, cells, title in (
         (axes[0], 0, cells_initial, "initial state"),
         (axes[2], -1, cells_final, "final state"),
     ):
         _draw_env(ax, env)
+        on = live[k]
         if cells is not None:
             _draw_regions(
-                ax, [c.to_polygon(max_error) for c in cells], colors, fill=True, alpha=0.35, lw=0, zorder=1
+                ax,
+                [c.to_polygon(max_error) for c in cells],
+                colors[on],
+                fill=True,
+                alpha=0.35,
+                lw=0,
+                zorder=1,
             )
         _draw_regions(
-            ax, _sensing_polygons(env, x[k], r, max_error), colors, fill=False, alpha=1, lw=0.8, zorder=2
+            ax,
+            _sensing_polygons(env, x[k][on], r[on], max_error),
+            colors[on],
+            fill=False,
+            alpha=1,
+            lw=0.8,
+            zorder=2,
         )
-        ax.plot(x[k, :, 0], x[k, :, 1], "o", color="black", ms=3, zorder=5)
+        ax.plot(x[k, on, 0], x[k, on, 1], "o", color="black", ms=3, zorder=5)
+        if k == -1 and not on.all():
+            ax.plot(
+                x[k, ~on, 0], x[k, ~on, 1], "x", color=FAILED_COLOUR, ms=6, mew=1.5, zorder=6, label="failed"
+            )
+            ax.legend(loc="lower right", fontsize="small")
         ax.set_title(title)
     ax = axes[1]
     _draw_env(ax, env)
@@ -291,13 +338,16 @@ def write_run_plots(
         np.asarray(recording.times, dtype=float),
         np.asarray(recording.coverage, dtype=float),
         float(recording.max_coverage) if recording.max_coverage is not None else None,
+        events=tuple(recording.events),
     )
     out = save_figure(coverage_figure([curve], title=label), directory / "coverage")
+    alive = recording.alive_mask
     if cells is None:
         cells_fn = cells_fn or default_cells
-        cells = (cells_fn(env, x[0], r), cells_fn(env, x[-1], r))
+        cells = tuple(cells_fn(env, x[k][alive[k]], r[alive[k]]) if alive[k].any() else [] for k in (0, -1))
     out += save_figure(
-        states_figure(env, x, r, cells_initial=cells[0], cells_final=cells[1]), directory / "states"
+        states_figure(env, x, r, cells_initial=cells[0], cells_final=cells[1], alive=alive),
+        directory / "states",
     )
     return out
 

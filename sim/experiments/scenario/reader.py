@@ -223,7 +223,7 @@ def with_overrides(
 
 def _optional_key(parts: list[str]) -> bool:
     """Keys that are valid in a file but absent from the written table when empty."""
-    return parts in (["controller", "params"], ["density", "components"])
+    return parts in (["controller", "params"], ["density", "components"], ["events"])
 
 
 # -- parsing ------------------------------------------------------------------------
