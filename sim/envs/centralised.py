@@ -11,6 +11,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from controllers.events import FAIL
 from sim.envs.engine import CoverageEngine
 from sim.envs.parallel import RENDER_MODES, check_render_mode, clipped_action
 
@@ -29,7 +30,9 @@ class CoverageEnv(gym.Env):
     * **Reward**: ΔH, the change of the covered area H (eq. 2, a fraction of A)
       over the step; ``info["shares"]`` holds its split by cells (the rewards
       of the parallel environment).
-    * **Termination** never; **truncation** at the scenario's duration.
+    * **Termination** when every robot has failed (a scenario's ``[[events]]``); a
+      failed robot's row of the action is ignored and its observation is zeros
+      (``active`` 0); **truncation** at the scenario's duration.
     * **Info**: ``coverage`` (H) and ``shares`` (Φ_i, n).
 
     Parameters are those of :class:`~sim.envs.CoverageParallelEnv`.
@@ -77,7 +80,8 @@ class CoverageEnv(gym.Env):
         a = clipped_action(action, (eng.n, 2), "CoverageEnv.step")
         h0 = eng.coverage
         eng.step(a * eng.speed)
-        return self._observe(), eng.coverage - h0, False, eng.truncated, self._info()
+        terminated = sum(e.kind == FAIL for e in eng.world.fired) == eng.n
+        return self._observe(), eng.coverage - h0, terminated, eng.truncated, self._info()
 
     def _observe(self) -> dict:
         obs = self.engine.observations()

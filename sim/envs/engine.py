@@ -20,9 +20,13 @@ visibility whatever the robots sense:
 The reward of robot i for a step is ΔΦ_i = Φ_i(t + Δt) − Φ_i(t), its share's
 change: the rewards sum to ΔH (to rounding, ~1e-15 per robot).
 
-Which robots are in play is the boolean array :attr:`CoverageEngine.active`
-(all of them today); an agent whose robot leaves play leaves the
-environments' ``agents``, and its action is held at zero.
+Which robots are in play is the boolean array :attr:`CoverageEngine.active`,
+the world's (:mod:`controllers.events`): a scenario's ``[[events]]`` fail
+robots and add new ones (ids n, n + 1, … after the scenario's n).  An event
+fires at the first control step at or after its time, before that step's
+observation; a robot out of play has no share, no view and an observation of
+zeros, its agent leaves the environments' ``agents`` (a failure terminates
+it), and its action is held at zero.
 """
 
 from __future__ import annotations
@@ -125,7 +129,7 @@ class CoverageEngine:
             raise InvalidParameter("coverage env", "start", f"must be one of {START_MODES}, got {start!r}")
         self.scenario = scenario
         self.env = scenario.env
-        self.n = scenario.robots.n
+        self.n = scenario.schedule.n_total
         self.start = start
         self.held = HeldVelocity(self.n)
         self.world = self._build(scenario)
@@ -151,16 +155,22 @@ class CoverageEngine:
         """Start an episode at t = 0, at rest; ``rng`` draws the positions of ``start="random"``."""
         if self.start == "random":
             margin = 2.0 * resolved(self.env, self.world.options).robot_radius
-            x0 = uniform_points(self.env, self.n, rng, margin=margin)
+            x0 = uniform_points(self.env, self.scenario.robots.n, rng, margin=margin)
             robots = dataclasses.replace(self.scenario.robots, positions=tuple(map(tuple, x0.tolist())))
             self.world = self._build(dataclasses.replace(self.scenario, robots=robots))
         else:
             self.world.reset()
         self.world.timing = StepTiming()
         self.held.u[:] = 0.0
-        self.active[:] = True
         self.steps = 0
-        self._history = {"times": [], "positions": [], "coverage": [], "cell_areas": [], "neighbours": []}
+        self._history = {
+            "times": [],
+            "positions": [],
+            "coverage": [],
+            "cell_areas": [],
+            "neighbours": [],
+            "alive": [],
+        }
         self._started = time.perf_counter()
         self._measure()
 
@@ -188,6 +198,8 @@ class CoverageEngine:
     def _measure(self) -> None:
         """Positions, sensed VPs, H and the shares Φ_i at the current state; one record of the episode."""
         world = self.world
+        world.fire_due()
+        self.active = world.alive.copy()
         x = world.positions
         for i, p in enumerate(x):
             if not self.env.contains(p):
@@ -196,34 +208,69 @@ class CoverageEngine:
                     f"position {p.tolist()} (the walls did not hold it)"
                 )
         self.positions = x
-        self._sensed = world.sense(x)
-        truth = self._sensed if world.config.sensing == "analytic" else [visibility(self.env, p) for p in x]
+        live = np.flatnonzero(self.active)
+        self._sensed = world.sense(x, live)
+        truth = (
+            self._sensed if world.config.sensing == "analytic" else [visibility(self.env, x[i]) for i in live]
+        )
         density = world.config.density
-        cs = cells(self.env, x, world.radii, truth)
-        self.coverage = float(coverage(self.env, x, world.radii, density, truth))
-        self.shares = np.array([cell_measure(c, self.env, density) for c in cs])
+        xs, rs = x[live], world.radii[live]
+        cs = cells(self.env, xs, rs, truth) if len(live) else []
+        self.coverage = float(coverage(self.env, xs, rs, density, truth)) if len(live) else 0.0
+        self.shares = np.zeros(self.n)
+        areas, nbs = np.zeros(self.n), [()] * self.n
+        for i, c in zip(live, cs, strict=True):
+            self.shares[i] = cell_measure(c, self.env, density)
+            areas[i] = c.area
+            nbs[i] = tuple(int(live[j]) for j in c.neighbours)
         self._views = None
         h = self._history
         h["times"].append(world.time)
         h["positions"].append(x)
         h["coverage"].append(self.coverage)
-        h["cell_areas"].append([c.area for c in cs])
-        h["neighbours"].append(tuple(tuple(int(j) for j in c.neighbours) for c in cs))
+        h["cell_areas"].append(areas)
+        h["neighbours"].append(tuple(nbs))
+        h["alive"].append(self.active.copy())
 
     # -- what the robots know ------------------------------------------------------------------------
 
     def views(self) -> list:
-        """Every robot's :class:`controllers.base.LocalView`, built as :meth:`World.step` builds it."""
+        """Every robot's :class:`controllers.base.LocalView`, built as :meth:`World.step` builds it
+        (from the robots in play, with their own ids); ``None`` for a robot out of play."""
         if self._views is None:
             w = self.world
-            self._views = local_views(
-                self.env, self.positions, w.radii, w.config.density, self._sensed, period=w.config.ctrl_dt
-            )
+            live = np.flatnonzero(self.active)
+            self._views = [None] * self.n
+            if len(live):
+                views = local_views(
+                    self.env,
+                    self.positions[live],
+                    w.radii[live],
+                    w.config.density,
+                    self._sensed,
+                    period=w.config.ctrl_dt,
+                )
+                for i, v in zip(live, views, strict=True):
+                    nb = tuple(int(live[j]) for j in v.neighbour_ids)
+                    self._views[i] = (
+                        v if len(live) == self.n else dataclasses.replace(v, index=int(i), neighbour_ids=nb)
+                    )
         return self._views
 
     def observations(self) -> dict:
-        """Every robot's observation, stacked (:func:`sim.envs.observation.encode`); new arrays on every call."""
-        return encode(self.views(), self.layout)
+        """Every robot's observation, stacked (:func:`sim.envs.observation.encode`); new arrays on every call.
+
+        A robot out of play observes zeros."""
+        views = self.views()
+        live = np.flatnonzero(self.active)
+        if len(live) == self.n:
+            return encode(views, self.layout)
+        out = encode([views[i] for i in live], self.layout)
+        full = {}
+        for name, a in out.items():
+            full[name] = np.zeros((self.n, *a.shape[1:]), a.dtype)
+            full[name][live] = a
+        return full
 
     def to_action(self, velocity) -> np.ndarray:
         """The action of a velocity u (m/s): a = u / V, exact; :class:`InvalidInput` beyond the bound V."""
@@ -250,7 +297,9 @@ class CoverageEngine:
             coverage=np.array(h["coverage"]),
             cell_areas=np.array(h["cell_areas"]).reshape(-1, self.n),
             neighbours=tuple(h["neighbours"]),
-            max_coverage=float(max_coverage(self.env, w.radii)),
+            max_coverage=float(max_coverage(self.env, w.radii[self.active])),
+            alive=np.array(h["alive"]).reshape(-1, self.n) if w.schedule.events else None,
+            events=w.fired,
             warnings=w.warnings,
             controller=repr(w.controller),
             wall_seconds=time.perf_counter() - self._started,

@@ -75,9 +75,12 @@ class CoverageParallelEnv(ParallelEnv):
     * **Reward**: ΔΦ_i, the change over the step of the robot's share
       Φ_i = ∫_{V_i} φ of the covered area H, V_i its range-limited visibility
       power cell; by Lemma 5 the rewards of a step sum to ΔH.
-    * **Termination** never; **truncation** of every agent at the scenario's
-      duration (``round(duration / ctrl_dt)`` steps), after which ``agents``
-      is empty.
+    * **Termination** of an agent whose robot fails (a scenario's ``[[events]]``,
+      :mod:`controllers.events`), in the step after which it fails; it then
+      leaves ``agents``.  A robot that joins (ids after the scenario's n) is
+      among ``possible_agents`` from the start and enters ``agents`` when it
+      joins.  **Truncation** of every agent at the scenario's duration
+      (``round(duration / ctrl_dt)`` steps), after which ``agents`` is empty.
     * **Info** of an agent: ``coverage`` (H after the step, a fraction of A)
       and ``share`` (Φ_i).
 
@@ -158,8 +161,9 @@ class CoverageParallelEnv(ParallelEnv):
         """Apply every live agent's action for one control step.
 
         Returns ``(observations, rewards, terminations, truncations, infos)``
-        keyed by the agents live before the step; then ``agents`` drops the
-        truncated ones (all of them at the scenario's duration).
+        keyed by the agents live before the step and those that joined at its
+        end; then ``agents`` drops the terminated and truncated ones (all of
+        them at the scenario's duration).
         """
         eng = self.engine
         if not isinstance(actions, dict):
@@ -173,18 +177,22 @@ class CoverageParallelEnv(ParallelEnv):
         a = np.zeros((eng.n, 2))
         for agent, act in actions.items():
             a[self._index[agent]] = clipped_action(act, (2,), agent)
-        acting = list(self.agents)
         delta = eng.step(a * eng.speed)
+        # the agents that acted, and any that joined at the step's end (PettingZoo reports both)
+        acting = [agent_name(i) for i in sorted({self._index[x] for x in self.agents} | set(self._indices()))]
         observations = self._observe(acting)
         rewards = {agent: float(delta[self._index[agent]]) for agent in acting}
-        terminations = dict.fromkeys(acting, False)
+        terminations = {agent: not eng.active[self._index[agent]] for agent in acting}
         truncations = dict.fromkeys(acting, eng.truncated)
         infos = self._infos(acting)
         self.agents = [] if eng.truncated else self._live()
         return observations, rewards, terminations, truncations, infos
 
+    def _indices(self) -> list[int]:
+        return np.flatnonzero(self.engine.active).tolist()
+
     def _live(self) -> list[str]:
-        return [agent_name(i) for i in np.flatnonzero(self.engine.active)]
+        return [agent_name(i) for i in self._indices()]
 
     def _observe(self, agents=None) -> dict:
         obs = unstack(self.engine.observations())

@@ -48,7 +48,7 @@ import numpy as np
 from sim.errors import InvalidParameter, RenderError
 from sim.geometry import cells
 from sim.viz.colours import FAILED_RGB, robot_colors
-from sim.viz.shapes import cell_triangles, ring_mesh, simplify_indices
+from sim.viz.shapes import cell_triangles, ring_mesh, scatter_cells, simplify_indices
 from sim.world import build, resolved
 
 __all__ = ["CAMERA_NAME", "FrameRenderer", "Overlay", "RenderStyle", "render_frame"]
@@ -285,7 +285,8 @@ class FrameRenderer:
         if self.positions.ndim != 3 or self.positions.shape[2] != 2 or len(self.positions) == 0:
             raise RenderError(f"recording.positions must have shape (T, n, 2), got {self.positions.shape}")
         self.n = self.positions.shape[1]
-        self.alive = None if recording.alive is None else np.asarray(recording.alive, dtype=bool)
+        alive = getattr(recording, "alive", None)  # None: no robot events (or a recording-like object)
+        self.alive = None if alive is None else np.asarray(alive, dtype=bool)
         self.radii = np.asarray(recording.radii, dtype=float).reshape(-1)
         if len(self.radii) != self.n:
             raise RenderError(f"{self.n} robots in positions but {len(self.radii)} radii")
@@ -482,7 +483,7 @@ class FrameRenderer:
             on = np.ones(self.n, dtype=bool) if self.alive is None else self.alive[k]
             env, x, r = self.recording.env, self.positions[k][on], self.radii[on]
             live = cell_triangles(self.cells_fn, env, x, r, self.tolerance) if on.any() else []
-            tris = live if self.alive is None else _scatter(live, on)
+            tris = live if self.alive is None else scatter_cells(live, on)
             self.add_cells(k, tris)
         return tris
 
@@ -620,18 +621,15 @@ class FrameRenderer:
         arm = 2.0 * self.style.robot_px * self.pixel
         size = np.array([arm, self._line_w, 1e-3 * self._line_w])
         grey = np.r_[np.asarray(FAILED_RGB) / 255.0, 1.0].astype(np.float32)
-        g, cap = scn.ngeom, scn.maxgeom
-        h = math.sqrt(0.5)
-        for i in np.flatnonzero(failed):
-            x, y = self.positions[k, i]
-            for sn in (h, -h):
-                if g >= cap:
-                    self.dropped_geoms += 1
-                    continue
-                rot = np.array([h, -sn, 0.0, sn, h, 0.0, 0.0, 0.0, 1.0])
-                mj.mjv_initGeom(scn.geoms[g], BOX, size, np.array([x, y, 4 * self._z]), rot, grey)
-                scn.geoms[g].specular = 0.0
-                g += 1
+        h, g = math.sqrt(0.5), scn.ngeom
+        for i, sn in ((i, sn) for i in np.flatnonzero(failed) for sn in (h, -h)):
+            if g >= scn.maxgeom:
+                self.dropped_geoms += 1
+                continue
+            pos = np.r_[self.positions[k, i], 4 * self._z]
+            mj.mjv_initGeom(scn.geoms[g], BOX, size, pos, np.array([h, -sn, 0, sn, h, 0, 0, 0, 1.0]), grey)
+            scn.geoms[g].specular = 0.0
+            g += 1
         scn.ngeom = g
 
     def prepare(self, k: int):
@@ -700,11 +698,3 @@ def render_frame(
         recording, size=size, style=style, model_xml=model_xml, cells_fn=cells_fn, overlays=overlays
     ) as fr:
         return fr.render(index)
-
-
-def _scatter(live: list, alive: np.ndarray) -> list[np.ndarray]:
-    """Per robot, its cell triangles from those of the robots in play; none for the others."""
-    out = [np.zeros((0, 3, 2)) for _ in alive]
-    for i, t in zip(np.flatnonzero(alive), live, strict=True):
-        out[i] = t
-    return out

@@ -338,10 +338,11 @@ def write_run_plots(
         np.asarray(recording.times, dtype=float),
         np.asarray(recording.coverage, dtype=float),
         float(recording.max_coverage) if recording.max_coverage is not None else None,
-        events=tuple(recording.events),
+        events=tuple(getattr(recording, "events", ())),  # none in a recording-like object
     )
     out = save_figure(coverage_figure([curve], title=label), directory / "coverage")
-    alive = recording.alive_mask
+    alive = getattr(recording, "alive", None)  # None: no robot events (or a recording-like object)
+    alive = np.ones(x.shape[:2], dtype=bool) if alive is None else np.asarray(alive, dtype=bool)
     if cells is None:
         cells_fn = cells_fn or default_cells
         cells = tuple(cells_fn(env, x[k][alive[k]], r[alive[k]]) if alive[k].any() else [] for k in (0, -1))

@@ -13,7 +13,14 @@ import math
 import numpy as np
 import shapely
 
-__all__ = ["cell_triangles", "drawing_polygon", "ring_mesh", "simplify_indices", "triangulate"]
+__all__ = [
+    "cell_triangles",
+    "drawing_polygon",
+    "ring_mesh",
+    "scatter_cells",
+    "simplify_indices",
+    "triangulate",
+]
 
 
 def simplify_indices(points, tol: float) -> np.ndarray:
@@ -147,3 +154,18 @@ def cell_triangles(cells_fn, env, positions, radii, tol: float) -> list[np.ndarr
     [(3, 2), (3, 2)]
     """
     return [triangulate(drawing_polygon(c, tol)) for c in cells_fn(env, positions, radii)]
+
+
+def scatter_cells(live: list, alive) -> list[np.ndarray]:
+    """Per robot, its cell triangles, from ``live`` (those of the robots in play, in index order);
+    none (shape (0, 3, 2)) for a robot out of play.
+
+    Examples
+    --------
+    >>> [t.shape for t in scatter_cells([np.zeros((4, 3, 2))], [False, True])]
+    [(0, 3, 2), (4, 3, 2)]
+    """
+    out = [np.zeros((0, 3, 2)) for _ in alive]
+    for i, t in zip(np.flatnonzero(alive), live, strict=True):
+        out[i] = t
+    return out

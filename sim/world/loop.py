@@ -404,6 +404,11 @@ class World:
         return [vis[i] for i in ids]
 
     @property
+    def fired(self) -> tuple[FiredEvent, ...]:
+        """The robot events fired since the last :meth:`reset`, in order."""
+        return tuple(self._fired)
+
+    @property
     def in_play(self) -> np.ndarray | None:
         """Indices of the robots in play, or ``None`` when every robot is (no event has changed that)."""
         return None if self.alive.all() else np.flatnonzero(self.alive)
