@@ -10,8 +10,9 @@ is not run again).
 
 The summary shows H just before the failure, right after it, and at the end;
 the recovered fraction ``(H_end − H_after) / (H_before − H_after)`` of the lost
-coverage; and, as references, C_max of the surviving robots and H at the end
-of the intact run.
+coverage; the fraction ``(H_end − H_after) / (C_max' − H_after)`` of what the
+survivors could regain at most (C_max' their C_max); and H at the end of the
+intact run.
 
 Examples
 --------
@@ -66,6 +67,9 @@ def recovery(run) -> dict:
         "after": after,
         "end": end,
         "recovered": (end - after) / (before - after) if before > after else float("nan"),
+        "recoverable": (end - after) / (rec.max_coverage - after)
+        if rec.max_coverage > after
+        else float("nan"),
         "survivors_max_coverage": float(rec.max_coverage),
         "failed_moved": moved,
         "largest_drop_after": float(max(0.0, -np.min(np.diff(tail)))) if len(tail) > 1 else 0.0,
@@ -92,7 +96,7 @@ def _recover(ctx: Context) -> Outcome:
         r["recovered"],
         f"H_end = {r['end']:.4f}: {percent(r['recovered'])} of the lost {r['before'] - r['after']:.4f} recovered",
         f"C_max of the survivors {r['survivors_max_coverage']:.4f} (H_end = {percent(r['end'] / r['survivors_max_coverage'])} "
-        f"of it); intact run H_end = {intact:.4f}",
+        f"of it; {percent(r['recoverable'])} of the most they could regain); intact run H_end = {intact:.4f}",
     )
 
 
@@ -147,7 +151,7 @@ def failure_study() -> Study:
         f"study 1's bundled scenario; robots {failing(30)[0]}, {failing(30)[1]}, … (every third by index, "
         f"{len(failing(30))} of 30) fail at t = {FAIL_TIME:g} s",
         "The failing robots: every third by index, a rule fixed before any run. " + HALL_SELECTION,
-        (),
+        ("failures-coverage", "failures-states"),
         _summary,
         extension=True,
     )

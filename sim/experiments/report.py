@@ -210,7 +210,8 @@ def _extras(name: str, summary: dict) -> list[str]:
             "| H just before | H just after | H at the end | recovered | C_max of the survivors | H at the end, "
             "no failure |",
             "|---|---|---|---|---|---|",
-            f"| {f['before']:.4f} | {f['after']:.4f} | {f['end']:.4f} | {percent(f['recovered'])} of the loss "
+            f"| {f['before']:.4f} | {f['after']:.4f} | {f['end']:.4f} | {percent(f['recovered'])} of the loss, "
+            f"{percent(f['recoverable'])} of the most the survivors could regain "
             f"| {f['survivors_max_coverage']:.4f} | {f['intact_end']:.4f} |",
             "",
         ]

@@ -76,6 +76,14 @@ FIGURES = {
     "study5-laws": ("figures/study5-laws.png", "Study 5's start under the three unlimited-range laws"),
     "fig19": ("figures/fig19.png", "Fig. 19: H and C_max against k (grey: the trials)"),
     "robustness": ("figures/robustness.png", "Each claim: trials met out of trials run"),
+    "failures-coverage": (
+        "figures/failures-run/coverage.png",
+        "Extension: H(t) of study 1 with every third robot failing at t = 10 s (dashed line)",
+    ),
+    "failures-states": (
+        "figures/failures-run/states.png",
+        "Extension: study 1 with failures, initial and final states (failed robots crossed)",
+    ),
 }
 """Figure id → (path relative to OUT, caption); the ``figures`` hook draws them, the report embeds them."""
 
@@ -243,8 +251,10 @@ def _judge(out: Path, plans: list[Planned], mode: Mode) -> tuple[dict, dict]:
         for role in study.roles:
             runs = ctx.runs.get(role.name, [])
             if len(runs) == 1 and not role.source.endswith(".toml"):
-                report["studies"][role.source] = _run_summary(runs[0])
-                material["runs"][role.source] = runs[0].rec
+                # a role with its own variants is not its scenario's run: it gets its own name
+                name = role.source if role.variants is None else f"{study.name}-{role.name}"
+                report["studies"][name] = _run_summary(runs[0])
+                material["runs"][name] = runs[0].rec
     return report, material
 
 

@@ -23,7 +23,7 @@ from sim.experiments.claims import BY_CONSTRUCTION, CHECK, FULL_PERCENT, MONOTON
 from sim.experiments.reproduction import MODES, STUDIES
 from sim.experiments.scenario import ASSETS
 from sim.experiments.study3 import FIG19_QUICK_K, PAPER_TABLE1
-from sim.geometry import Environment, geodesic_coverage
+from sim.geometry import Environment, coverage, geodesic_coverage, max_coverage
 from sim.world import Recording
 
 CLAIMS = {c.id for s in STUDIES for c in s.claims}
@@ -262,3 +262,25 @@ def test_the_reproduced_paper_claims_hold(quick):
     assert all(kinds[c] == CHECK for c in EXPECTED_MET)  # none of them holds by construction
     missed = {c["id"]: c["ours"] for c in report["claims"] if c["id"] in EXPECTED_MET and not c["met"]}
     assert not missed
+
+
+@pytest.mark.slow
+def test_the_failure_extension_follows_from_its_runs(quick):
+    report = load(quick)
+    assert report["sections"]["failures"]["extension"]
+    f = report["sections"]["failures"]["summary"]["failures"]
+    rec = recording(quick, report["studies"]["failures-run"]["key"])
+    n = rec.positions.shape[1]
+    assert f["failed"] == list(range(0, n, 3)) == [e.robot for e in rec.events]  # every third, by the rule
+    k = int(np.searchsorted(rec.times, 10.0 - 1e-9))  # the first record at or after t = 10 s
+    gone = np.array(f["failed"])
+    assert rec.alive[:k, gone].all() and not rec.alive[k:, gone].any()
+    assert np.all(rec.positions[k:, gone] == rec.positions[k, gone])  # stopped, exactly
+    # H right after the failure and at the end: the survivors' discs only (the oracle: H of their positions)
+    live = np.setdiff1d(np.arange(n), gone)
+    assert f["after"] == pytest.approx(coverage(rec.env, rec.positions[k][live], rec.radii[live]), abs=1e-12)
+    assert f["end"] == pytest.approx(coverage(rec.env, rec.positions[-1][live], rec.radii[live]), abs=1e-12)
+    assert f["before"] == pytest.approx(coverage(rec.env, rec.positions[k], rec.radii), abs=1e-12)
+    assert f["after"] < f["before"] and f["end"] > f["after"]
+    assert f["recovered"] == pytest.approx((f["end"] - f["after"]) / (f["before"] - f["after"]), rel=1e-12)
+    assert f["survivors_max_coverage"] == pytest.approx(max_coverage(rec.env, rec.radii[live]), rel=1e-12)
