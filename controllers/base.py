@@ -21,6 +21,7 @@ import numpy as np
 
 from sim.errors import InvalidParameter, InvalidRobots
 from sim.geometry.environment import Environment
+from sim.geometry.neighbours import communication_lists
 from sim.geometry.union import Density, as_density, effective_radii, validate_robots
 from sim.geometry.visibility import Visibility, visibility
 
@@ -140,7 +141,9 @@ def local_view(
     x = np.asarray(positions, dtype=float)
     r = effective_radii(env, radii)
     d = np.hypot(*(x - x[i]).T)
-    return _view(env, x, r, i, d, density, visibilities, _check_period(period))
+    mask = d <= r[i] + float(r.max())
+    mask[i] = False
+    return _view(env, x, r, i, np.flatnonzero(mask), density, visibilities, _check_period(period))
 
 
 def _check_period(period) -> float | None:
@@ -155,26 +158,25 @@ def _check_period(period) -> float | None:
     return float(period)
 
 
-def _view(env, x, r, i, d, density, visibilities, period=None) -> LocalView:
-    r_max = float(r.max())
-    mask = d <= r[i] + r_max
-    mask[i] = False
-    nb = np.flatnonzero(mask)
+def _view(env, x, r, i, nb, density, visibilities, period=None, radii=None) -> LocalView:
+    """Robot i's view with the neighbours ``nb`` (ascending indices of B_c^i); ``radii`` = (R_max, R_∞)."""
+    r_max, r_inf = (float(r.max()), unlimited_radius(env)) if radii is None else radii
 
     def vis_of(j):
         return visibilities[j] if visibilities is not None else visibility(env, x[j])
 
+    ids = nb.tolist()
     return LocalView(
         index=i,
         position=x[i].copy(),
         radius=float(r[i]),
         visibility=vis_of(i),
-        neighbour_ids=tuple(nb.tolist()),
+        neighbour_ids=tuple(ids),
         neighbour_positions=x[nb],
         neighbour_radii=r[nb],
-        neighbour_visibility=tuple(vis_of(j) for j in nb),
+        neighbour_visibility=tuple(vis_of(j) for j in ids),
         r_max=r_max,
-        r_inf=unlimited_radius(env),
+        r_inf=r_inf,
         area=env.area,
         density=density,
         period=period,
@@ -182,14 +184,19 @@ def _view(env, x, r, i, d, density, visibilities, period=None) -> LocalView:
 
 
 def local_views(env, positions, radii, density=None, visibilities=None, period=None) -> list[LocalView]:
-    """All n local views, sharing one visibility computation per robot (``period`` as in :func:`local_view`)."""
+    """All n local views, sharing one visibility computation per robot (``period`` as in :func:`local_view`).
+
+    The communication discs B_c^i come from one grid search over the robots
+    (:func:`sim.geometry.neighbours.communication_lists`), not from all pairs.
+    """
     period = _check_period(period)
     x, r = validate_robots(env, positions, radii)
     r = effective_radii(env, r)
     density = as_density(env, density)
     vis = visibilities if visibilities is not None else [visibility(env, p) for p in x]
-    d = np.hypot(x[:, None, 0] - x[None, :, 0], x[:, None, 1] - x[None, :, 1])
-    return [_view(env, x, r, i, d[i], density, vis, period) for i in range(len(x))]
+    radii = (float(r.max()), unlimited_radius(env))
+    ptr, idx = communication_lists(x, r, radii[0])
+    return [_view(env, x, r, i, idx[ptr[i] : ptr[i + 1]], density, vis, period, radii) for i in range(len(x))]
 
 
 def limit_speed(u: np.ndarray, gain: float, max_speed: float) -> np.ndarray:

@@ -17,10 +17,13 @@ import math
 
 __all__ = [
     "ARC_SLACK",
+    "CLOSURE",
     "EDGE_SLACK",
     "FRONTIER",
     "KINK_TURN",
     "LENGTH_TOL",
+    "LIMITED_FULL_SHARE",
+    "LIMITED_MIN_VERTICES",
     "TANGENT_TOL",
     "TOUCH_TOL",
     "TWO_PI",
@@ -28,6 +31,10 @@ __all__ = [
 
 FRONTIER = -1
 """Edge label of a frontier piece (on ∂VP but not on ∂A, eq. 16); wall pieces carry the edge index ≥ 0."""
+
+CLOSURE = -2
+"""Edge label of a piece of a range-limited visibility polygon that closes it beyond its exact range:
+neither a wall nor a frontier (see ``sim.geometry.kernels.local_sweep``)."""
 
 TWO_PI = 2.0 * math.pi
 
@@ -53,3 +60,11 @@ geodesic disc are tangent by construction, and a pair of near-coincident crossin
 KINK_TURN = 1e-9
 """Radians: a right turn of a visibility polygon's boundary by less than this is a round-off kink of
 a straight wall, not a reflex corner."""
+
+
+LIMITED_MIN_VERTICES = 200
+"""Environments with fewer vertices always take the full visibility sweep: there the range-limited one
+(``sim.geometry.kernels.local_sweep``) saves less than its index and its checks cost."""
+
+LIMITED_FULL_SHARE = 0.5
+"""A range-limited sweep that would take in more than this share of all edges runs the full sweep."""

@@ -37,6 +37,7 @@ from sim.geometry.constants import FRONTIER, LENGTH_TOL
 from sim.geometry.discs import ArcRegion, clip_rings_to_disc
 from sim.geometry.environment import Environment
 from sim.geometry.kernels import cells_all
+from sim.geometry.neighbours import communication_lists
 from sim.geometry.union import effective_radii, overlap_lists, pack, robot_visibility
 from sim.geometry.visibility import Visibility, visibility
 
@@ -382,9 +383,9 @@ def cells(env: Environment, positions, radii, visibilities=None) -> list[Cell]:
     packed = pack(vis, r)
     # Algorithm 1 runs on each robot with the robots in B_c^i; by Lemma 4 the
     # cells equal those from every robot known, so one packed pass computes them all
-    r_max = float(r.max())
-    d = np.hypot(x[:, None, 0] - x[None, :, 0], x[:, None, 1] - x[None, :, 1])
-    known = [tuple(int(j) for j in np.flatnonzero(d[i] <= r[i] + r_max) if j != i) for i in range(len(x))]
+    ptr, idx = communication_lists(x, r, float(r.max()))
+    ids, at = idx.tolist(), ptr.tolist()
+    known = [tuple(ids[at[i] : at[i + 1]]) for i in range(len(x))]
     return _cells_from_packed(env, list(range(len(x))), x, r, vis, packed, np.arange(len(x)), known)
 
 

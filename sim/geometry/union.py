@@ -29,6 +29,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 
 from sim.errors import InvalidRobots
 from sim.geometry.constants import LENGTH_TOL
@@ -42,6 +43,7 @@ from sim.geometry.densities import (
 )
 from sim.geometry.environment import Environment
 from sim.geometry.kernels import exposed_one, uniform_union_area
+from sim.geometry.neighbours import overlap_lists
 from sim.geometry.visibility import Visibility, visibility
 
 __all__ = [
@@ -173,13 +175,16 @@ def validate_robots(env: Environment, positions, radii) -> tuple[np.ndarray, np.
         raise InvalidRobots(f"positions must have shape (n, 2), got {x.shape}")
     if len(r) != len(x):
         raise InvalidRobots(f"{len(x)} positions but {len(r)} radii")
-    for i, (p, ri) in enumerate(zip(x, r, strict=True)):
-        if not np.isfinite(p).all():
+    finite = np.isfinite(x).all(axis=1)
+    inside = np.zeros(len(x), dtype=bool)
+    inside[finite] = shapely.intersects_xy(env.polygon, x[finite, 0], x[finite, 1])
+    for i in np.flatnonzero(~(finite & (r > 0) & inside)):
+        p, ri = x[i], r[i]
+        if not finite[i]:
             raise InvalidRobots(f"robot {i}: position {p.tolist()} is not finite")
         if not (ri > 0):
             raise InvalidRobots(f"robot {i}: sensing radius must be positive, got {ri}")
-        if not env.contains(p):
-            raise InvalidRobots(f"robot {i}: position {p.tolist()} is outside the environment {env.name!r}")
+        raise InvalidRobots(f"robot {i}: position {p.tolist()} is outside the environment {env.name!r}")
     return x, r
 
 
@@ -189,17 +194,6 @@ def robot_visibility(env: Environment, position, i: int) -> Visibility:
         return visibility(env, position)
     except ValueError as exc:
         raise InvalidRobots(f"robot {i}: {exc}") from None
-
-
-def overlap_lists(positions, radii):
-    """CSR neighbour lists: j is listed for i when ‖x_i − x_j‖ < r_i + r_j (j ≠ i)."""
-    x = np.asarray(positions, float)
-    d = np.hypot(x[:, None, 0] - x[None, :, 0], x[:, None, 1] - x[None, :, 1])
-    mask = d < radii[:, None] + radii[None, :]
-    np.fill_diagonal(mask, False)
-    ptr = np.zeros(len(x) + 1, np.int64)
-    ptr[1:] = np.cumsum(mask.sum(1))
-    return ptr, np.nonzero(mask)[1].astype(np.int64)
 
 
 def _prepare(env, positions, radii, visibilities=None):

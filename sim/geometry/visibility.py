@@ -23,6 +23,19 @@ A point on ∂A (on an edge, or exactly on a vertex, reflex or not) is handled b
 sweeping only the interior wedge at that point; the edges through the point are
 then walls of VP that start at the point itself.
 
+Range-limited visibility
+------------------------
+A robot with sensing radius r needs VP only inside its disc.  :func:`visibilities`
+with ``exact_within`` sweeps only the walls near each point, through a grid over
+∂A built once per environment, and returns polygons that are VP exactly inside
+that radius: every boundary piece of VP that meets the disc is a piece of the
+answer, with the same vertices bit for bit (and so is every reflex corner nearer
+than the nearest the robot sees).  Beyond it the polygon is closed by pieces
+labelled ``CLOSURE``.  The answer is checked, and widened or replaced by the
+full sweep when a check fails (see :mod:`sim.geometry.kernels.local_sweep`).
+Environments with fewer than ``LIMITED_MIN_VERTICES`` vertices take the full
+sweep always.
+
 Visibility discs
 ----------------
 ``C = VP ∩ B(x, r)`` is returned as an :class:`~sim.geometry.discs.ArcRegion`:
@@ -42,12 +55,13 @@ import shapely
 
 from sim.errors import InvalidInput, InvalidRobots
 from sim.geometry.arcs import signed_area
-from sim.geometry.constants import FRONTIER
+from sim.geometry.constants import CLOSURE, FRONTIER, LIMITED_FULL_SHARE, LIMITED_MIN_VERTICES
 from sim.geometry.discs import ArcRegion, clip_rings_to_disc, star_disc
 from sim.geometry.environment import Environment
-from sim.geometry.kernels import in_closed_domain, sweep
+from sim.geometry.kernels import grid_build, in_closed_domain, limited_sweeps, sweep
 
 __all__ = [
+    "CLOSURE",
     "FRONTIER",
     "ArcRegion",
     "Frontier",
@@ -55,6 +69,7 @@ __all__ = [
     "clip_rings_to_disc",
     "frontiers",
     "star_disc",
+    "visibilities",
     "visibility",
     "visibility_disc",
     "visibility_polygon",
@@ -67,6 +82,25 @@ class _Arrays:
     nxt: np.ndarray  # index of the next vertex along its ring
     prv: np.ndarray
     tol: float  # distance below which a point counts as on ∂A
+
+    @cached_property
+    def grids(self) -> tuple:
+        """The uniform grid over ∂A of the range-limited sweep: (edge lists, vertex lists, pad), as the kernels take them.
+
+        Cells of side 2·sqrt(|bounding box| / m) hold a few edges each; the lists are padded
+        by 1e-9 of the coordinate scale, above the 1e-10 rad of the sweep's ray checks.
+        """
+        V = self.vertices
+        lo = V.min(axis=0)
+        hi = V.max(axis=0)
+        span = np.maximum(hi - lo, 1e-300)
+        size = 2.0 * math.sqrt(float(span[0] * span[1]) / len(V)) or float(span.max())
+        size = max(size, float(span.max()) / 1024.0)
+        nx, ny = (math.floor(s / size) + 1 for s in span)
+        pad = 1e-9 * (float(np.abs(V).max()) + float(span.max()))
+        x0, y0 = float(lo[0]), float(lo[1])
+        e_ptr, e_idx, v_ptr, v_idx = grid_build(V, self.nxt, x0, y0, size, nx, ny, pad)
+        return (x0, y0, size, nx, ny, e_ptr, e_idx), (x0, y0, size, nx, ny, v_ptr, v_idx), pad
 
 
 _ARRAYS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
@@ -131,12 +165,18 @@ class Visibility:
         For a point on ∂A, the unit directions ``(t_out, t_in)`` of the two
         walls leaving it, with A counter-clockwise from ``t_out`` to ``t_in``
         (opposite directions on an edge); ``None`` for an interior point.
+    exact_within : float
+        The polygon is VP exactly within this distance of ``point`` (inf: everywhere):
+        every piece of ∂VP that meets that disc is one of its pieces, vertex for
+        vertex; outside it, pieces may be frontiers or ``CLOSURE`` pieces that VP has
+        not (see :func:`visibilities`).
     """
 
     point: np.ndarray
     vertices: np.ndarray
     labels: np.ndarray
     boundary: tuple | None = None
+    exact_within: float = math.inf
 
     @cached_property
     def polygon(self) -> shapely.Polygon:
@@ -193,13 +233,79 @@ def visibility(env: Environment, point) -> Visibility:
     """
     arrays = _arrays(env)
     x, y, pts, labels, first_v, last_v = _swept(env, point, arrays)
-    p = np.array([x, y])
+    return _visibility_of(arrays, np.array([x, y]), pts, labels, first_v, last_v, math.inf)
+
+
+def _visibility_of(arrays: _Arrays, p, pts, labels, first_v, last_v, exact) -> Visibility:
     boundary = None
     if first_v >= 0:
         t_out = arrays.vertices[first_v] - p
         t_in = arrays.vertices[last_v] - p
         boundary = (t_out / math.hypot(*t_out), t_in / math.hypot(*t_in))
-    return Visibility(p, pts, labels, boundary)
+    return Visibility(p, pts, labels, boundary, float(exact))
+
+
+def visibilities(env: Environment, points, exact_within=None, *, limited: bool | None = None) -> list:
+    """The visibility polygons of many points, each exact within its radius (see "Range-limited visibility").
+
+    Parameters
+    ----------
+    env : Environment
+    points : array_like, shape (n, 2)
+    exact_within : array_like, shape (n,), optional
+        Per point, the radius within which the polygon must be VP exactly (a robot's
+        sensing radius); ``inf`` or ``None`` asks for VP itself.
+    limited : bool, optional
+        Force (True) or forbid (False) the range-limited sweep; by default it is taken
+        in environments of at least ``LIMITED_MIN_VERTICES`` vertices.  Either gives
+        the same polygon inside the radius.
+
+    Raises
+    ------
+    sim.errors.InvalidInput
+        As :func:`visibility`, naming the first bad point.
+
+    Examples
+    --------
+    >>> env = Environment([(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)])
+    >>> near, full = visibilities(env, [(1.5, 0.5), (1.5, 0.5)], [0.3, math.inf], limited=True)
+    >>> near.exact_within >= 0.3, full.exact_within
+    (True, inf)
+    >>> np.array_equal(star_disc(near, 0.3).segments, star_disc(full, 0.3).segments)
+    True
+    """
+    P = np.asarray(points, dtype=float).reshape(-1, 2)
+    exact = np.full(len(P), np.inf) if exact_within is None else np.asarray(exact_within, float).reshape(-1)
+    if len(exact) != len(P):
+        raise InvalidInput(f"{len(P)} points but {len(exact)} exact_within radii")
+    use = (len(env.vertices) >= LIMITED_MIN_VERTICES) if limited is None else bool(limited)
+    arrays = _arrays(env)
+    if not use or len(P) == 0:
+        return [visibility(env, p) for p in P]
+    _check_points(env, P, arrays)
+    pts, labels, ptr, first, last, ex = limited_sweeps(
+        P, np.where(exact > 0, exact, np.inf), arrays.vertices, arrays.nxt, arrays.prv, arrays.tol,
+        arrays.grids, LIMITED_FULL_SHARE,
+    )  # fmt: skip
+    out = []
+    for i in range(len(P)):
+        a, b = ptr[i], ptr[i + 1]
+        if b - a < 3:
+            raise InvalidInput(
+                f"visibility of point ({P[i, 0]!r}, {P[i, 1]!r}) is degenerate in {env.name!r}"
+            )
+        out.append(_visibility_of(arrays, P[i].copy(), pts[a:b], labels[a:b], first[i], last[i], ex[i]))
+    return out
+
+
+def _check_points(env: Environment, P: np.ndarray, arrays: _Arrays) -> None:
+    """Raise as :func:`visibility` does for the first point that is not a finite point of A."""
+    bad = ~np.isfinite(P).all(axis=1)
+    inside = np.zeros(len(P), dtype=bool)
+    inside[~bad] = shapely.intersects_xy(env.polygon, P[~bad, 0], P[~bad, 1])
+    for i in np.flatnonzero(~inside):
+        # the full test counts points within round-off of ∂A as inside; _swept raises for the others
+        _swept(env, P[i], arrays)
 
 
 def _swept(env: Environment, point, arrays: _Arrays):

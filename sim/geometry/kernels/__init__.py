@@ -2,6 +2,8 @@
 
 =================  ==========================================================
 ``sweep``          the angular sweep of a visibility polygon (eq. 3)
+``local_sweep``    the sweep over the walls near a point only, exact within a radius
+``grid``           a uniform grid over ∂A: edges near a point, vertices on a ray
 ``clip``           a star-shaped ring clipped to a disc: C = VP ∩ B (Def. 2)
 ``exposed``        the exposed boundary of ∪ C_i: H (eq. 2), its gradient (eq. 29)
 ``power_cells``    the range-limited visibility power cells (eq. 10)
@@ -19,20 +21,26 @@ True
 
 from sim.geometry.kernels.clip import clip_ring_disc
 from sim.geometry.kernels.exposed import exposed_one, uniform_gradient, uniform_union_area
+from sim.geometry.kernels.grid import grid_build
+from sim.geometry.kernels.local_sweep import limited_sweeps
 from sim.geometry.kernels.power_cells import cell_one, cells_all
-from sim.geometry.kernels.primitives import in_polygon
+from sim.geometry.kernels.primitives import in_polygon, reflex_reach
 from sim.geometry.kernels.source_arcs import source_arcs
-from sim.geometry.kernels.sweep import in_closed_domain, sweep
+from sim.geometry.kernels.sweep import in_closed_domain, sweep, sweep_subset
 
 __all__ = [
     "cell_one",
     "cells_all",
     "clip_ring_disc",
     "exposed_one",
+    "grid_build",
     "in_closed_domain",
     "in_polygon",
+    "limited_sweeps",
+    "reflex_reach",
     "source_arcs",
     "sweep",
+    "sweep_subset",
     "uniform_gradient",
     "uniform_union_area",
 ]

@@ -17,7 +17,7 @@ import math
 import numba
 import numpy as np
 
-from sim.geometry.constants import FRONTIER, KINK_TURN
+from sim.geometry.constants import FRONTIER
 from sim.geometry.kernels.clip import clip_ring_disc
 from sim.geometry.kernels.primitives import (
     circle_breaks_arc,
@@ -25,6 +25,7 @@ from sim.geometry.kernels.primitives import (
     emit_piece,
     in_polygon,
     piece_frame,
+    reflex_reach,
     ring_breaks_arc,
     ring_breaks_segment,
 )
@@ -207,17 +208,5 @@ def uniform_gradient(i, nbs, cx, cy, cr, V, L, vstart, eps, area):
         # the piece runs with C_i on its left: the outward normal is its right normal
         gx -= dy / ln * integral / dist
         gy -= -dx / ln * integral / dist
-    best = np.inf
-    for k in range(s0, s1):
-        kp = k - 1 if k > s0 else s1 - 1
-        kn = k + 1 if k + 1 < s1 else s0
-        ex0 = V[k, 0] - V[kp, 0]
-        ey0 = V[k, 1] - V[kp, 1]
-        ex1 = V[kn, 0] - V[k, 0]
-        ey1 = V[kn, 1] - V[k, 1]
-        # a right turn by less than KINK_TURN rad is a round-off kink of a straight wall, not a corner
-        if ex0 * ey1 - ey0 * ex1 < -KINK_TURN * math.hypot(ex0, ey0) * math.hypot(ex1, ey1):
-            d = math.hypot(V[k, 0] - xi, V[k, 1] - yi)
-            if 0.0 < d < best:
-                best = d
+    best = reflex_reach(V, s0, s1, xi, yi)
     return gx / area, gy / area, best

@@ -25,6 +25,7 @@ from sim.geometry.kernels.primitives import (
     piece_frame,
     ring_breaks_arc,
     ring_breaks_segment,
+    segment_distance,
 )
 
 __all__ = ["cell_one", "cells_all"]
@@ -67,10 +68,12 @@ def _owner(qx, qy, nbs, cx, cy, cr, V, vstart):
 
 
 @numba.njit(cache=True, inline="always")
-def _candidates(i, nbs, mode, bx, by, bc, cx, cy, cr, V, L, vstart, seg1, lab1, org1, shared_base):
+def _candidates(i, nbs, mode, bx, by, bc, cx, cy, cr, V, L, vstart, seg1, lab1, org1, shared_base, eps):
     """Candidate pieces of ∂V_i as (P, Q) rows with label and origin: ∂C_i, bisector chords, frontiers.
 
-    The origin is the VP_i edge a piece of ∂C_i lies on, and -1 for the other pieces.
+    The origin is the VP_i edge a piece of ∂C_i lies on, and -1 for the other pieces.  A
+    neighbour's frontier farther than r_i + 2·eps from x_i is left out: the side tests of its
+    pieces would probe points outside B_i, which are in no V_i, so it could give no piece.
     """
     ox = cx[i]
     oy = cy[i]
@@ -124,6 +127,8 @@ def _candidates(i, nbs, mode, bx, by, bc, cx, cy, cr, V, L, vstart, seg1, lab1, 
             if L[k] != FRONTIER:
                 continue
             k1 = s0 + (k - s0 + 1) % (s1 - s0)
+            if segment_distance(V[k, 0] - ox, V[k, 1] - oy, V[k1, 0] - ox, V[k1, 1] - oy) > r + 2.0 * eps:
+                continue
             # reversed, so that VP_j (which this frontier bounds on its left) is on the right
             cand[nc, 0, 0] = V[k1, 0]
             cand[nc, 0, 1] = V[k1, 1]
@@ -248,7 +253,7 @@ def cell_one(i, nbs, mode, bx, by, bc, cx, cy, cr, V, L, vstart, eps, shared_bas
     """
     seg1, lab1, org1, arcs1 = clip_ring_disc(V, L, vstart[i], vstart[i + 1], cx[i], cy[i], cr[i])
     cand, clab, corg = _candidates(
-        i, nbs, mode, bx, by, bc, cx, cy, cr, V, L, vstart, seg1, lab1, org1, shared_base
+        i, nbs, mode, bx, by, bc, cx, cy, cr, V, L, vstart, seg1, lab1, org1, shared_base, eps
     )
     seg, lab, org = _cell_segments(
         i, nbs, mode, bx, by, bc, cx, cy, cr, V, vstart, eps, shared_base, cand, clab, corg

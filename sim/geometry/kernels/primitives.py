@@ -13,7 +13,7 @@ import math
 
 import numba
 
-from sim.geometry.constants import EDGE_SLACK
+from sim.geometry.constants import EDGE_SLACK, KINK_TURN
 
 __all__ = [
     "circle_breaks_arc",
@@ -24,8 +24,10 @@ __all__ = [
     "line_breaks_segment",
     "piece_frame",
     "push_angle",
+    "reflex_reach",
     "ring_breaks_arc",
     "ring_breaks_segment",
+    "segment_distance",
     "turn",
 ]
 
@@ -204,3 +206,35 @@ def emit_piece(out_seg, out_lab, out_org, n_out, last_s, last_t, s, prev, nxt, P
         out_org[n_out] = origin
         n_out += 1
     return n_out, s, nxt
+
+
+@numba.njit(cache=True)
+def reflex_reach(V, s0, s1, xi, yi):
+    """Distance from (xi, yi) to the nearest reflex corner of the ring V[s0:s1] (inf if none).
+
+    A corner is reflex where the ring turns right by more than ``KINK_TURN`` rad (less is
+    the round-off kink of a straight wall); a corner at (xi, yi) itself does not count.
+    """
+    best = math.inf
+    for k in range(s0, s1):
+        kp = k - 1 if k > s0 else s1 - 1
+        kn = k + 1 if k + 1 < s1 else s0
+        ex0 = V[k, 0] - V[kp, 0]
+        ey0 = V[k, 1] - V[kp, 1]
+        ex1 = V[kn, 0] - V[k, 0]
+        ey1 = V[kn, 1] - V[k, 1]
+        if ex0 * ey1 - ey0 * ex1 < -KINK_TURN * math.hypot(ex0, ey0) * math.hypot(ex1, ey1):
+            d = math.hypot(V[k, 0] - xi, V[k, 1] - yi)
+            if 0.0 < d < best:
+                best = d
+    return best
+
+
+@numba.njit(cache=True)
+def segment_distance(ax, ay, bx, by):
+    """Distance from the origin to the segment ab."""
+    dx = bx - ax
+    dy = by - ay
+    dd = dx * dx + dy * dy
+    t = 0.0 if dd == 0.0 else min(1.0, max(0.0, -(ax * dx + ay * dy) / dd))
+    return math.hypot(ax + t * dx, ay + t * dy)

@@ -15,7 +15,7 @@ import numpy as np
 
 from sim.geometry.constants import FRONTIER, TWO_PI
 
-__all__ = ["in_closed_domain", "sweep"]
+__all__ = ["in_closed_domain", "sweep", "sweep_subset"]
 
 
 @numba.njit(cache=True, inline="always")
@@ -45,8 +45,8 @@ def _edge_point(X, Y, nxt, grp, mem, mstart, e, g):
 
 
 @numba.njit(cache=True, inline="always")
-def _locate(X, Y, nxt, tol):
-    """(the vertex the origin is on or -1, the edge it is on or -1)."""
+def _locate(X, Y, nxt, live, tol):
+    """(the vertex the origin is on or -1, the (live) edge it is on or -1)."""
     m = X.shape[0]
     at_vertex = -1
     on_edge = -1
@@ -60,6 +60,8 @@ def _locate(X, Y, nxt, tol):
             break
     if at_vertex < 0:
         for k in range(m):
+            if not live[k]:
+                continue
             j = nxt[k]
             ex = X[j] - X[k]
             ey = Y[j] - Y[k]
@@ -398,22 +400,41 @@ def sweep(px, py, V, nxt, prv, tol):
     first to the last); both are -1 for an interior point.  Fewer than three
     points mean a degenerate polygon.
     """
+    pts, labels, _verts, first_v, last_v, _trimmed = sweep_subset(
+        px, py, V, nxt, prv, np.ones(V.shape[0], dtype=np.bool_), tol
+    )
+    return pts, labels, first_v, last_v
+
+
+@numba.njit(cache=True)
+def sweep_subset(px, py, V, nxt, prv, live, tol):
+    """The sweep of :func:`sweep` over the edges k with ``live[k]`` only (edge k runs from k to nxt[k]).
+
+    A vertex whose edge is not live still gives a direction, so the dead edges
+    change nothing but the cut of the boundary into sectors.  Returns
+    ``(points, labels, vertex, first_v, last_v, trimmed)``: as :func:`sweep`, plus
+    the input vertex each point is a copy of (-1 for a point computed on an edge)
+    and whether the sweep's starting point was dropped because the wall through
+    it continues on both sides (then the polygon starts at its first corner).
+    """
     m = V.shape[0]
     X = np.empty(m)
     Y = np.empty(m)
     for k in range(m):
         X[k] = (V[k, 0] - px) + 0.0
         Y[k] = (V[k, 1] - py) + 0.0
-    at_vertex, on_edge = _locate(X, Y, nxt, tol)
+    at_vertex, on_edge = _locate(X, Y, nxt, live, tol)
     excluded, wedge, alpha, width, first_v, last_v = _wedge(X, Y, nxt, prv, at_vertex, on_edge)
+    excluded |= ~live
     rel, order, grp, n_groups = _directions(X, Y, at_vertex, wedge, alpha, width, first_v, last_v)
     mem, mstart, gang = _members(rel, order, grp, n_groups)
     n_sectors = n_groups - 1 if wedge else n_groups
+    none = (np.empty((0, 2)), np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64))
     if n_sectors <= 0:
-        return np.empty((0, 2)), np.empty(0, dtype=np.int64), first_v, last_v
+        return none[0], none[1], none[2], first_v, last_v, False
     sec_edge, found = _sector_edges(X, Y, nxt, prv, excluded, mem, mstart, gang, alpha, n_sectors)
     if not found:
-        return np.empty((0, 2)), np.empty(0, dtype=np.int64), first_v, last_v
+        return none[0], none[1], none[2], first_v, last_v, False
     PX, PY, PV, LB, n_out = _boundary(
         X,
         Y,
@@ -432,6 +453,7 @@ def sweep(px, py, V, nxt, prv, tol):
     first = 1 if (n_out > 1 and LB[0] >= 0 and LB[n_out - 1] == LB[0]) else 0
     out = np.empty((n_out - first, 2))
     lab_out = np.empty(n_out - first, dtype=np.int64)
+    v_out = PV[first:n_out].copy()
     for s in range(first, n_out):
         v = PV[s]
         if v >= 0:
@@ -445,7 +467,7 @@ def sweep(px, py, V, nxt, prv, tol):
             out[s - first, 0] = PX[s] + px
             out[s - first, 1] = PY[s] + py
         lab_out[s - first] = LB[s]
-    return out, lab_out, first_v, last_v
+    return out, lab_out, v_out, first_v, last_v, first == 1
 
 
 @numba.njit(cache=True)
