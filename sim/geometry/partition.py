@@ -101,9 +101,11 @@ class Cell:
         """D_i^r (eq. 11): robots sharing a non-degenerate edge with this cell."""
         lab = self.region.labels
         seg = self.region.segments
-        length = np.hypot(*(seg[:, 1] - seg[:, 0]).T) if len(seg) else np.empty(0)
-        js = {SHARED_BASE - int(v) for v, L in zip(lab, length, strict=True) if v <= SHARED_BASE and L > 0}
-        return tuple(sorted(js))
+        if len(seg) == 0:
+            return ()
+        d = seg[:, 1] - seg[:, 0]
+        shared = (lab <= SHARED_BASE) & (np.hypot(d[:, 0], d[:, 1]) > 0)
+        return tuple(np.unique(SHARED_BASE - lab[shared]).tolist())
 
     @property
     def edges(self) -> list[CellEdge]:

@@ -25,6 +25,7 @@ frontier pieces; ``controllers.visibility_power`` uses them.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -105,18 +106,17 @@ class Packed:
 def pack(visibilities, radii) -> Packed:
     """Pack visibility polygons and radii (already effective: no inf) for the kernels."""
     vis = list(visibilities)
-    pts = np.array([v.point for v in vis], float).reshape(-1, 2)
-    cx = np.ascontiguousarray(pts[:, 0])
-    cy = np.ascontiguousarray(pts[:, 1])
     cr = np.asarray(radii, float).reshape(-1)
-    vstart = np.zeros(len(vis) + 1, np.int64)
-    vstart[1:] = np.cumsum([len(v.vertices) for v in vis])
-    if vis:
-        V = np.ascontiguousarray(np.concatenate([v.vertices for v in vis]), float)
-        L = np.ascontiguousarray(np.concatenate([v.labels for v in vis]), np.int64)
-    else:
-        V, L = np.empty((0, 2)), np.empty(0, np.int64)
-    return Packed(cx, cy, cr, V, L, vstart)
+    if not vis:
+        none = np.empty(0)
+        return Packed(none, none, cr, np.empty((0, 2)), np.empty(0, np.int64), np.zeros(1, np.int64))
+    # this runs once per robot and step in the laws: few numpy calls, each on a short list
+    pts = np.concatenate([v.point for v in vis]).astype(float, copy=False)
+    starts = [0]
+    starts.extend(itertools.accumulate(len(v.vertices) for v in vis))
+    V = np.concatenate([v.vertices for v in vis]).astype(float, copy=False)
+    L = np.concatenate([v.labels for v in vis]).astype(np.int64, copy=False)
+    return Packed(pts[0::2].copy(), pts[1::2].copy(), cr, V, L, np.array(starts, np.int64))
 
 
 def exposed_boundary(packed: Packed, i: int, neighbours, scale: float = 1.0) -> Exposed:

@@ -5,8 +5,9 @@ One control step (:meth:`World.step`), every ``ctrl_dt`` seconds:
 1. read the joint positions x_i;
 2. sense: each robot's visibility polygon VP_i, analytic (``sim.geometry.visibility``)
    or rebuilt from K MuJoCo ray casts (``sensing="rays"``, ``sim.world.raycast``);
-3. build robot i's local view (``controllers.base.local_view``): its own VP
-   and the positions, radii and VPs of the robots in its communication disc;
+3. build robot i's local view (``controllers.base.local_views``, one grid search
+   for all the communication discs): its own VP and the positions, radii and VPs
+   of the robots in its communication disc;
 4. call the controller on each view, u_i = controller(view_i);
 5. write u_i as the ctrl of robot i's two velocity actuators;
 6. step the physics ``n_substeps = ctrl_dt / sim_dt`` times.
@@ -33,11 +34,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import shapely
 
-from controllers.base import local_view
+from controllers.base import local_views
 from sim.errors import InvalidParameter, InvalidRobots, WorldError
-from sim.geometry import Density, Environment, cells, coverage, max_coverage
-from sim.geometry.visibility import visibility
+from sim.geometry import Density, Environment, cells, coverage, effective_radii, max_coverage
+from sim.geometry.visibility import visibilities
 from sim.io import atomic_write_text
 from sim.world.mjcf import DEFAULT_OPTIONS, MJCFOptions, build, check_robots
 from sim.world.raycast import RaySensor
@@ -311,17 +313,22 @@ class World:
         cached = self._vis_cache
         if cached is not None and np.array_equal(cached[0], x):
             return cached[1]
-        vis = [visibility(self.env, p) for p in x]
+        # each robot's polygon need only be exact in its own sensing disc (range-limited in big maps)
+        vis = visibilities(self.env, x, effective_radii(self.env, self.radii))
         self._vis_cache = (np.array(x, copy=True), vis)
         return vis
 
     def _check_inside(self, x):
-        for i, p in enumerate(x):
-            if not np.isfinite(p).all() or not self.env.contains(p):
-                raise WorldError(
-                    f"robot {i} left the environment {self.env.name!r} at t = {self.time:.6g} s: "
-                    f"position {p.tolist()} (the walls did not hold it; lower the speed or kv)"
-                )
+        # one vectorised test for all robots: the loop runs every control step
+        ok = np.isfinite(x).all(axis=1)
+        ok[ok] = shapely.intersects_xy(self.env.polygon, x[ok, 0], x[ok, 1])
+        bad = np.flatnonzero(~ok)
+        if len(bad):
+            i = int(bad[0])
+            raise WorldError(
+                f"robot {i} left the environment {self.env.name!r} at t = {self.time:.6g} s: "
+                f"position {x[i].tolist()} (the walls did not hold it; lower the speed or kv)"
+            )
 
     def step(self) -> np.ndarray:
         """One control step (read, sense, views, control, write ctrl, n_substeps physics steps).
@@ -336,9 +343,8 @@ class World:
         vis = self.sense(x)
         t1 = time.perf_counter()
         u = np.empty((self.n, 2))
-        density = self.config.density
-        for i in range(self.n):
-            view = local_view(self.env, x, self.radii, i, density, vis, period=self.config.ctrl_dt)
+        views = local_views(self.env, x, self.radii, self.config.density, vis, period=self.config.ctrl_dt)
+        for i, view in enumerate(views):
             ui = np.asarray(self.controller(view), dtype=float)
             if ui.shape != (2,) or not np.isfinite(ui).all():
                 raise WorldError(
