@@ -8,7 +8,7 @@ Subcommands (``viscov COMMAND --help`` describes every option)::
     render RUN_DIR [--fps N] [--size WxH] [--speed X]
     compare RUN_DIR ... --out STEM [--title T]
     crosscheck ENV_FILE [--points N] [--rays K] [--seed N]         sim.cli.checks
-    bench {geometry,control,world,render,all} [--repeats N] [--json]
+    bench {geometry,control,world,scale,render,all} [--repeats N] [--json]
     sweep SPEC [--out DIR] [--workers N] [--scheduler ADDRESS] [--quiet]     sim.cli.sweeps
     reproduce [--out DIR] [--quick] [--workers N] [--scheduler ADDRESS] [--quiet]
 

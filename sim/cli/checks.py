@@ -30,16 +30,17 @@ def add_commands(sub) -> None:
 
     b = sub.add_parser(
         "bench",
-        help="benchmarks: geometry | control | world | render | all",
+        help="benchmarks: geometry | control | world | scale | render | all",
         description="Time the hot paths (medians over repeats) and print one row per measurement.  "
-        "'all' runs geometry, control and world.",
+        "'scale' times a control step and H on office grids of 4 to 256 rooms (16 to 1024 robots).  "
+        "'all' runs geometry, control, world and scale.",
     )
     b.add_argument("suite", choices=[*bench.SUITES, "render", "all"], help="which suite to run")
     b.add_argument(
         "--repeats",
         type=positive_int,
         default=20,
-        help="repeats of the geometry suite; the control suite uses half (default: 20)",
+        help="repeats of the geometry suite; the control suite uses half, scale a quarter (default: 20)",
     )
     b.add_argument("--json", action="store_true", help="print JSON instead of a table")
     b.set_defaults(handler=bench_command)

@@ -1,5 +1,10 @@
 """The benchmark suites of ``python -m sim bench``: medians of the hot paths, one row per measurement.
 
+``scale`` times a control step and H on office grids of 4 to 256 rooms
+(:func:`sim.geometry.office_grid`) at a fixed robot density, so an
+implementation whose cost per robot does not grow shows the same per-robot
+numbers on every row.
+
 Timings are medians over repeats (the machines are noisy, so compare ratios
 within one run; the ``cpu_*`` columns, this process's CPU time, are steadier
 than ``wall_*``).  Nothing here is a test.  The rendering suite belongs to
@@ -21,12 +26,13 @@ import controllers
 from controllers.base import local_views
 from controllers.visibility_power import VisibilityPowerController
 from sim.errors import InvalidParameter
+from sim.geometry.buildings import office_grid, room_points
 from sim.geometry.environment import Environment
 from sim.geometry.geodesic import geodesic_cells, geodesic_discs, reflex_graph, union_boundary_arcs
 from sim.geometry.partition import cells
 from sim.geometry.sampling import uniform_points
 from sim.geometry.union import coverage, validate_robots
-from sim.geometry.visibility import visibility, visibility_polygon
+from sim.geometry.visibility import visibilities, visibility, visibility_polygon
 from sim.world import StepTiming, World, WorldConfig, crosscheck
 from sim.world.mjcf import resolved
 
@@ -34,6 +40,7 @@ __all__ = [
     "SUITES",
     "bench_control",
     "bench_geometry",
+    "bench_scale",
     "bench_world",
     "benchmark_tessellation",
     "benchmark_world",
@@ -41,9 +48,10 @@ __all__ = [
     "median_seconds",
     "row_text",
     "run_suite",
+    "scale_deployment",
 ]
 
-SUITES = ("geometry", "control", "world")
+SUITES = ("geometry", "control", "world", "scale")
 """The suites defined here, in the order ``bench all`` runs them."""
 
 
@@ -243,6 +251,77 @@ def benchmark_tessellation(env: Environment, positions, radii, repeats: int = 5)
     }
 
 
+SCALE_ROOMS = (4, 64, 144, 256)
+"""The office grids of the scale suite: 2 x 2 to 16 x 16 rooms."""
+
+
+def scale_deployment(rooms: int, seed: int = 0):
+    """The scale suite's set-up: a square office grid of ``rooms`` rooms (a square number), 4 robots per room.
+
+    The robots stand at uniform random points of their rooms, at least 0.05 from the walls, with
+    sensing radii uniform in 0.2-0.35 of a room's side.  Returns (env, positions, radii).
+
+    Examples
+    --------
+    >>> env, x, r = scale_deployment(4)
+    >>> len(env.vertices), x.shape, bool(r.min() >= 0.2 and r.max() <= 0.35)
+    (32, (16, 2), True)
+    """
+    side = math.isqrt(rooms)
+    if side * side != rooms:
+        raise InvalidParameter("bench scale", "rooms", f"must be a square number, got {rooms!r}")
+    rng = np.random.default_rng(seed)
+    x = room_points(side, side, 4, rng)
+    return office_grid(side), x, rng.uniform(0.2, 0.35, len(x))
+
+
+def bench_scale(repeats: int = 5, rooms=SCALE_ROOMS) -> list[dict]:
+    """A control step and H on office grids, cpu and wall medians, total and per robot (module notes).
+
+    The step is what a world does each control step: every robot's visibility polygon
+    (exact within its own radius), the cells, the local views and the paper's law; H is
+    ``coverage`` from the positions alone (it computes its own visibility polygons).
+    The last row is the growth of both per-robot costs from the first grid to the last.
+    """
+    law = VisibilityPowerController()
+    rows = []
+    for count in rooms:
+        env, x, r = scale_deployment(count)
+
+        def step(env=env, x=x, r=r):
+            vis = visibilities(env, x, r)
+            cells(env, x, r, vis)
+            return [law(v) for v in local_views(env, x, r, visibilities=vis, period=0.05)]
+
+        step_wall, step_cpu = _both(step, repeats)
+        h_wall, h_cpu = _both(lambda env=env, x=x, r=r: coverage(env, x, r), repeats)
+        n = len(x)
+        rows.append(
+            {
+                "what": "office grid",
+                "rooms": count,
+                "vertices": len(env.vertices),
+                "robots": n,
+                "step_cpu_ms": 1e3 * step_cpu,
+                "step_per_robot_ms": 1e3 * step_cpu / n,
+                "H_cpu_ms": 1e3 * h_cpu,
+                "H_per_robot_ms": 1e3 * h_cpu / n,
+                "step_wall_ms": 1e3 * step_wall,
+                "H_wall_ms": 1e3 * h_wall,
+            }
+        )
+    if len(rows) > 1:
+        first, last = rows[0], rows[-1]
+        rows.append(
+            {
+                "what": f"growth per robot, {first['robots']} -> {last['robots']} robots",
+                "step": last["step_per_robot_ms"] / first["step_per_robot_ms"],
+                "H": last["H_per_robot_ms"] / first["H_per_robot_ms"],
+            }
+        )
+    return rows
+
+
 def bench_world() -> list[dict]:
     """The world suite: the cost of one control step of 30 robots, and the cross-check's ray rate."""
     return [benchmark_world()]
@@ -325,7 +404,8 @@ def benchmark_world(
 def run_suite(name: str, repeats: int = 20) -> list[dict]:
     """The rows of the suite ``name`` (one of :data:`SUITES`); ``repeats`` sets the geometry suite's repeats.
 
-    The control suite uses half as many (at least 3); the world suite has its own.
+    The control suite uses half as many (at least 3), the scale suite a quarter (at least 3);
+    the world suite has its own.
     """
     if name == "geometry":
         return bench_geometry(repeats)
@@ -333,6 +413,8 @@ def run_suite(name: str, repeats: int = 20) -> list[dict]:
         return bench_control(max(3, repeats // 2))
     if name == "world":
         return bench_world()
+    if name == "scale":
+        return bench_scale(max(3, repeats // 4))
     raise InvalidParameter("bench", "suite", f"must be one of {', '.join(SUITES)}, got {name!r}")
 
 

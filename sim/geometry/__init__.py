@@ -10,6 +10,8 @@ Pure numpy, shapely and numba; nothing here imports mujoco or any layer above.
 ``partition``       the range-limited visibility power cells (eq. 10, Algorithm 1)
 ``geodesic``        geodesic distance, discs, H_g, its gradient and cells (study 3)
 ``sampling``        Halton and uniform starting points
+``buildings``       generated domains: the office grid of rooms joined by doors
+``neighbours``      neighbour lists (eqs. 10, 12) through a grid over the robots
 ``arcs``            plane primitives: shoelace, circle crossings, arc integrals
 ``constants``       the labels and tolerances, each defined once
 ``kernels``         the compiled (numba) kernels, one module per family
@@ -32,8 +34,10 @@ True
 """
 
 from sim.errors import InvalidEnvironment
+from sim.geometry.buildings import office_grid, room_points
 from sim.geometry.environment import Environment
 from sim.geometry.geodesic import geodesic_cells, geodesic_coverage, geodesic_distance, geodesic_gradient
+from sim.geometry.neighbours import communication_lists, overlap_lists
 from sim.geometry.partition import Cell, CellEdge, cells, neighbour_sets
 from sim.geometry.sampling import halton_points, uniform_points
 from sim.geometry.union import (
@@ -51,6 +55,7 @@ from sim.geometry.visibility import (
     Frontier,
     Visibility,
     frontiers,
+    visibilities,
     visibility_disc,
     visibility_polygon,
 )
@@ -67,6 +72,7 @@ __all__ = [
     "InvalidEnvironment",
     "Visibility",
     "cells",
+    "communication_lists",
     "coverage",
     "effective_radii",
     "frontiers",
@@ -78,8 +84,12 @@ __all__ = [
     "halton_points",
     "max_coverage",
     "neighbour_sets",
+    "office_grid",
+    "overlap_lists",
+    "room_points",
     "uniform_points",
     "validate_robots",
+    "visibilities",
     "visibility_disc",
     "visibility_polygon",
 ]

@@ -38,7 +38,7 @@ from sim.geometry.discs import ArcRegion, clip_rings_to_disc
 from sim.geometry.environment import Environment
 from sim.geometry.kernels import cells_all
 from sim.geometry.neighbours import communication_lists
-from sim.geometry.union import effective_radii, overlap_lists, pack, robot_visibility
+from sim.geometry.union import effective_radii, overlap_lists, pack, robot_visibilities
 from sim.geometry.visibility import Visibility, visibility
 
 __all__ = ["SHARED_BASE", "Cell", "CellEdge", "cells", "neighbour_sets", "shared_label"]
@@ -381,7 +381,7 @@ def cells(env: Environment, positions, radii, visibilities=None) -> list[Cell]:
     """
     x = np.asarray(positions, dtype=float)
     r = effective_radii(env, radii)
-    vis = visibilities if visibilities is not None else [robot_visibility(env, p, i) for i, p in enumerate(x)]
+    vis = visibilities if visibilities is not None else robot_visibilities(env, x, r)
     packed = pack(vis, r)
     # Algorithm 1 runs on each robot with the robots in B_c^i; by Lemma 4 the
     # cells equal those from every robot known, so one packed pass computes them all
@@ -418,8 +418,10 @@ def cell(env: Environment, i: int, positions, radii, visibilities=None) -> Cell:
     known = [int(j) for j in np.flatnonzero(d <= r[i] + r_max) if j != i]
     # Algorithm 1, line 1: only the robots in B_c^i are used from here on
     local = [i, *known]
-    vis_all = visibilities
-    vis = [vis_all[j] if vis_all is not None else robot_visibility(env, x[j], j) for j in local]
+    if visibilities is not None:
+        vis = [visibilities[j] for j in local]
+    else:
+        vis = robot_visibilities(env, x[local], r[local], ids=local)
     packed = pack(vis, r[local])
     ids = np.array(local, np.int64)
     return _cells_from_packed(env, [0], x[local], r[local], vis, packed, ids, [tuple(known)])[0]

@@ -45,7 +45,7 @@ from sim.geometry.densities import (
 from sim.geometry.environment import Environment
 from sim.geometry.kernels import exposed_one, uniform_union_area
 from sim.geometry.neighbours import overlap_lists
-from sim.geometry.visibility import Visibility, visibility
+from sim.geometry.visibility import Visibility, visibilities, visibility
 
 __all__ = [
     "Density",
@@ -60,6 +60,7 @@ __all__ = [
     "max_coverage",
     "overlap_lists",
     "pack",
+    "robot_visibilities",
     "robot_visibility",
     "validate_robots",
 ]
@@ -196,10 +197,24 @@ def robot_visibility(env: Environment, position, i: int) -> Visibility:
         raise InvalidRobots(f"robot {i}: {exc}") from None
 
 
+def robot_visibilities(env: Environment, positions, radii, ids=None) -> list[Visibility]:
+    """Every VP_i, exact within robot i's (effective) radius: range-limited in large environments.
+
+    An error is restated for the first robot it concerns, as :func:`robot_visibility` does;
+    ``ids`` are the robots' labels in messages (default 0, 1, ...).
+    """
+    x = np.asarray(positions, dtype=float)
+    try:
+        return visibilities(env, x, radii)
+    except ValueError:
+        labels = range(len(x)) if ids is None else ids
+        return [robot_visibility(env, p, i) for i, p in zip(labels, x, strict=True)]
+
+
 def _prepare(env, positions, radii, visibilities=None):
     x, r = validate_robots(env, positions, radii)
     r = effective_radii(env, r)
-    vis = visibilities or [robot_visibility(env, p, i) for i, p in enumerate(x)]
+    vis = visibilities or robot_visibilities(env, x, r)
     return x, r, vis, pack(vis, r)
 
 

@@ -386,5 +386,6 @@ def visibility_disc(env: Environment, point, radius, vis: Visibility | None = No
     if not r > 0:
         raise InvalidRobots(f"sensing radius must be positive, got {radius!r}")
     if vis is None:
-        vis = visibility(env, point)
+        # the polygon need only be exact in the disc: range-limited in large environments
+        vis = visibilities(env, [point], [r])[0]
     return star_disc(vis, r)

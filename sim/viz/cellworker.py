@@ -10,8 +10,8 @@ session, so Ctrl-C reaches only the rendering process, which then ends the
 worker.  Requests and results are pickles over its stdin and stdout, in
 order.  It takes ~1 s to start, hence :data:`POOL_MIN_FRAMES`.
 
-This module imports only the geometry and :mod:`sim.viz.shapes`, so the
-worker starts without loading MuJoCo or the renderer.
+This module imports only the geometry, :mod:`sim.viz.shapes` and
+:mod:`sim.viz.raster`, so the worker starts without loading MuJoCo or the renderer.
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ from pathlib import Path
 
 from sim.errors import InvalidParameter, RenderError
 from sim.geometry import Environment, cells
+from sim.viz.raster import region_outlines
 from sim.viz.shapes import cell_triangles
 
 __all__ = ["POOL_MIN_FRAMES", "InlineGeometry", "ProcessGeometry", "geometry_pool", "serve"]
@@ -80,7 +81,7 @@ class ProcessGeometry:
         )
         self.fr = fr
         self.pending: deque = deque()
-        self._send(("env", fr.recording.env.to_json(), fr.radii, fr.tolerance))
+        self._send(("env", fr.recording.env.to_json(), fr.radii, fr.tolerance, fr.raster))
 
     def _send(self, msg) -> None:
         pickle.dump(msg, self.proc.stdin, protocol=pickle.HIGHEST_PROTOCOL)
@@ -139,18 +140,23 @@ def serve() -> None:
     """The worker loop of :class:`ProcessGeometry` (reads pickled requests on stdin, answers on stdout)."""
     inp, out = sys.stdin.buffer, sys.stdout.buffer
     env = radii = tol = None
+    outlines = False
     while True:
         try:
             msg = pickle.load(inp)
         except EOFError:
             return
         if msg[0] == "env":
-            data, radii, tol = msg[1], msg[2], msg[3]
+            data, radii, tol, outlines = msg[1], msg[2], msg[3], msg[4]
             env = Environment(data["outer"], tuple(data["holes"]), name=data["name"])
             continue
         _, k, positions = msg
         try:
-            answer = ("cells", k, cell_triangles(cells, env, positions, radii, tol))
+            if outlines:  # a raster renderer fills the cells' outlines (sim.viz.raster)
+                value = region_outlines([c.region for c in cells(env, positions, radii)], tol)
+            else:
+                value = cell_triangles(cells, env, positions, radii, tol)
+            answer = ("cells", k, value)
         except Exception as exc:  # reported to the parent, which raises it as a RenderError
             answer = ("error", k, f"{type(exc).__name__}: {exc}")
         pickle.dump(answer, out, protocol=pickle.HIGHEST_PROTOCOL)

@@ -30,6 +30,12 @@ the model as ``viscov_top``) framing the environment and its walls, so one
 pixel is the same length everywhere and :meth:`FrameRenderer.world_to_pixel`
 is exact.  Vertical planes (the walls' ray faces) are edge-on to it and hidden.
 
+With many robots (``RenderStyle.overlay``, from ``RASTER_MIN_ROBOTS`` on) the
+overlays are drawn into the pixels instead (:mod:`sim.viz.raster`): MuJoCo renders
+the floor and walls once, and each frame fills the cells, circles, trails and
+robot bodies in one compiled scanline pass (1024 robots: ~10 000 geoms and
+~0.4 s a frame as geoms).
+
 MUJOCO_GL must name a working backend before mujoco is first imported;
 ``import sim`` picks ``egl`` unless the user chose one.
 """
@@ -45,16 +51,24 @@ import numpy as np
 from sim.errors import InvalidParameter, RenderError
 from sim.geometry import cells
 from sim.viz.colours import robot_colors
+from sim.viz.posing import RobotPoser
+from sim.viz.raster import RasterOverlays, floor_mask, region_outlines
 from sim.viz.shapes import cell_triangles, ring_mesh, simplify_indices
 from sim.world import build, resolved
 
-__all__ = ["CAMERA_NAME", "FrameRenderer", "Overlay", "RenderStyle", "render_frame"]
+__all__ = ["CAMERA_NAME", "RASTER_MIN_ROBOTS", "FrameRenderer", "Overlay", "RenderStyle", "render_frame"]
 
 CAMERA_NAME = "viscov_top"
 """Name of the orthographic top-down camera added to the model for rendering."""
 
 RING_PREFIX = "viscov_ring"
 """Names of the sensing-ring meshes added to the model (one per distinct finite radius)."""
+
+RASTER_MIN_ROBOTS = 100
+"""From this many robots on, ``RenderStyle(overlay="auto")`` draws the overlays into the pixels."""
+
+OVERLAYS = ("auto", "geoms", "raster")
+"""How the overlays are drawn: scene geoms, into the pixels, or by the robot count (``RASTER_MIN_ROBOTS``)."""
 
 Overlay = Callable[[object, int], None]
 """A render-time hook ``overlay(scene, k)``: append decor geoms to the ``mujoco.MjvScene`` of
@@ -93,6 +107,11 @@ class RenderStyle:
         :func:`sim.viz.video.render_video` repeats the previous frame instead of
         rendering when no robot has moved by more than this many pixels since
         it (0: render every frame that shows a new sample).
+    overlay : {"auto", "geoms", "raster"}
+        ``"geoms"``: the overlays are MuJoCo scene geoms.  ``"raster"``: they are
+        filled into the frame's pixels (:mod:`sim.viz.raster`; needs a plain floor,
+        else geoms are used), robot bodies as flat discs.  ``"auto"``: raster from
+        ``RASTER_MIN_ROBOTS`` robots on.
 
     Examples
     --------
@@ -113,8 +132,11 @@ class RenderStyle:
     margin: float = 0.04
     robot_px: float = 6.0
     still_px: float = 0.1
+    overlay: str = "auto"
 
     def __post_init__(self):
+        if self.overlay not in OVERLAYS:
+            raise InvalidParameter(f"RenderStyle.overlay must be one of {OVERLAYS}, got {self.overlay!r}")
         if self.cell_blend not in ("floor", "gl"):
             raise InvalidParameter(f"RenderStyle.cell_blend must be 'floor' or 'gl', got {self.cell_blend!r}")
         for name in ("cell_alpha", "line_px", "tolerance_px", "trail_tolerance_px", "robot_px"):
@@ -161,60 +183,6 @@ def _view(env, size: tuple[int, int], margin: float) -> tuple[np.ndarray, float]
     width, height = xmax - xmin, ymax - ymin
     extent = max(height, width * H / W) * (1 + 2 * margin)
     return np.array([(xmin + xmax) / 2, (ymin + ymax) / 2]), extent
-
-
-class _RobotPoser:
-    """Writes robot xy positions into ``qpos`` (slide joints or a free joint) or ``mocap_pos``."""
-
-    def __init__(self, model, n: int):
-        import mujoco  # lazy: importing sim.viz must not load MuJoCo (or pick its GL back end)
-
-        self.model = model
-        self.bodies = []
-        self.slides = []  # (robot, qpos address, axis xy, offset)
-        self.frees = []  # (robot, qpos address)
-        self.mocaps = []  # (robot, mocap id)
-        for i in range(n):
-            bid = -1
-            for name in (f"robot{i}", f"robot_{i}", f"r{i}"):
-                bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
-                if bid >= 0:
-                    break
-            if bid < 0:
-                raise RenderError(f"the model has no body for robot {i} (looked for 'robot{i}')")
-            self.bodies.append(bid)
-            base = np.array(model.body_pos[bid][:2], dtype=float)
-            if model.body_mocapid[bid] >= 0:
-                self.mocaps.append((i, int(model.body_mocapid[bid])))
-                continue
-            start, count = int(model.body_jntadr[bid]), int(model.body_jntnum[bid])
-            kinds = [int(model.jnt_type[j]) for j in range(start, start + count)]
-            if kinds and kinds[0] == mujoco.mjtJoint.mjJNT_FREE:
-                self.frees.append((i, int(model.jnt_qposadr[start])))
-                continue
-            slides = [
-                j
-                for j, kind in zip(range(start, start + count), kinds, strict=True)
-                if kind == mujoco.mjtJoint.mjJNT_SLIDE
-            ]
-            if len(slides) < 2:
-                raise RenderError(
-                    f"robot {i} (body {bid}) has neither two slide joints, a free joint, nor mocap"
-                )
-            for j in slides:
-                axis = np.array(model.jnt_axis[j][:2], dtype=float)
-                self.slides.append((i, int(model.jnt_qposadr[j]), axis, float(axis @ base)))
-
-    def set(self, data, xy: np.ndarray) -> None:
-        for i, adr, axis, offset in self.slides:
-            data.qpos[adr] = axis @ xy[i] - offset
-        for i, adr in self.frees:
-            data.qpos[adr : adr + 2] = xy[i]
-        for i, mid in self.mocaps:
-            data.mocap_pos[mid, :2] = xy[i]
-
-    def geoms_of(self, i: int) -> np.ndarray:
-        return np.flatnonzero(self.model.geom_bodyid == self.bodies[i])
 
 
 class FrameRenderer:
@@ -289,9 +257,17 @@ class FrameRenderer:
         self.pixel = self._extent / self.size[1]
         self._line_w = self.style.line_px * self.pixel
         self.tolerance = self.style.tolerance_px * self.pixel
-        self._compile(model_xml)
+        want_raster = self.style.overlay == "raster" or (
+            self.style.overlay == "auto" and self.n >= RASTER_MIN_ROBOTS
+        )
+        self._compile(model_xml, rings=not want_raster)
+        self.light_gain = _light_gain(self.model)
+        if want_raster and self._floor_colour() is None:
+            want_raster = False  # the raster overlays go on a floor of one colour
+            self._compile(model_xml, rings=True)
+        self.raster = want_raster
         self._paint_robots()
-        self._rings = self._ring_poses()
+        self._rings = [] if want_raster else self._ring_poses()
         self._cell_rgba, self.cell_blend = self._cell_colours()
         self._z = 1e-3 * max(self._extent, 1e-9)
         trail_tol = self.style.trail_tolerance_px * self.pixel
@@ -301,21 +277,23 @@ class FrameRenderer:
         self.cell_frames = 0
         self.dropped_geoms = 0
         self.last_geoms = 0
-        self.overlays: list[Overlay] = [
-            hook
-            for on, hook in (
+        built_in = (
+            ()
+            if want_raster
+            else (
                 (self.style.cells, self._draw_cells),
                 (self.style.sensing, self._draw_sensing),
                 (self.style.trails, self._draw_trails),
             )
-            if on
-        ] + list(overlays)
+        )
+        self.overlays: list[Overlay] = [hook for on, hook in built_in if on] + list(overlays)
         self._open_renderer(max_geom)
+        self._raster = self._raster_overlays() if want_raster else None
 
     # -- set-up -------------------------------------------------------------------------------------
 
-    def _compile(self, model_xml: str) -> None:
-        """Compile ``model_xml`` with the top-down camera and the ring meshes added, render settings cut."""
+    def _compile(self, model_xml: str, rings: bool = True) -> None:
+        """Compile ``model_xml`` with the top-down camera (and the ring meshes) added, render settings cut."""
         import mujoco  # lazy: importing sim.viz must not load MuJoCo (or pick its GL back end)
 
         W, H = self.size
@@ -335,7 +313,7 @@ class FrameRenderer:
         cam.fovy = float(self._extent)
         cam.proj = mujoco.mjtProjection.mjPROJ_ORTHOGRAPHIC
         self._ring_of = {}
-        finite = sorted({float(r) for r in self.radii if math.isfinite(r)})
+        finite = sorted({float(r) for r in self.radii if math.isfinite(r)}) if rings else []
         for j, r in enumerate(finite):
             verts, faces = ring_mesh(r, self._line_w, self.tolerance)
             spec.add_mesh(
@@ -347,7 +325,7 @@ class FrameRenderer:
         except Exception as exc:
             raise RenderError(f"cannot compile the model for rendering: {exc}") from None
         self.data = mujoco.MjData(self.model)
-        self.poser = _RobotPoser(self.model, self.n)
+        self.poser = RobotPoser(self.model, self.n)
         self._option = mujoco.MjvOption()
         # Sensor sites sit above the robot bodies; they would show as dots.
         self._option.sitegroup[:] = 0
@@ -447,6 +425,27 @@ class FrameRenderer:
                 self.model.geom_group[g] = hidden
         self._option.geomgroup[hidden] = 0
 
+    def _raster_overlays(self) -> RasterOverlays:
+        """Hide the robot bodies, render floor and walls once, and set up the raster overlays on that floor."""
+        self.model.geom_group[np.isin(self.model.geom_bodyid, self.poser.bodies)] = (
+            len(self._option.geomgroup) - 1
+        )
+        self.renderer.update_scene(self.data, camera=CAMERA_NAME, scene_option=self._option)
+        self._background = self.renderer.render().copy()
+        floor_rgb, s = self._floor_colour(), self.style
+        return RasterOverlays(
+            positions=self.positions,
+            radii=self.radii,
+            to_pixel=self.world_to_pixel,
+            pixel=self.pixel,
+            colors=self.colors[:, :3],
+            cell_rgb=s.cell_alpha * self.colors[:, :3] + (1.0 - s.cell_alpha) * floor_rgb,
+            widths=(s.line_px, s.tolerance_px, s.robot_px),
+            trail_keep=self._trail_keep,
+            floor=floor_mask(self._background, floor_rgb),
+            show=(s.cells, s.sensing, s.trails),
+        )
+
     # -- geometry ---------------------------------------------------------------
 
     def world_to_pixel(self, points) -> np.ndarray:
@@ -469,12 +468,17 @@ class FrameRenderer:
         return np.stack([col, row], axis=-1)
 
     def cell_triangles(self, k: int) -> list[np.ndarray]:
-        """Per robot, the triangles (m, 3, 2) of its cell at recording index ``k`` (cached)."""
+        """Per robot, the triangles (m, 3, 2) of its cell at recording index ``k`` (cached).
+
+        In raster mode, the cells' outlines instead: (edges (e, 2, 2), ptr by robot), world units.
+        """
         tris = self._cell_cache.get(k)
         if tris is None:
-            tris = cell_triangles(
-                self.cells_fn, self.recording.env, self.positions[k], self.radii, self.tolerance
-            )
+            env, x = self.recording.env, self.positions[k]
+            if self.raster:
+                tris = region_outlines([c.region for c in self.cells_fn(env, x, self.radii)], self.tolerance)
+            else:
+                tris = cell_triangles(self.cells_fn, env, x, self.radii, self.tolerance)
             self.add_cells(k, tris)
         return tris
 
@@ -601,16 +605,21 @@ class FrameRenderer:
         if not -len(self.positions) <= k < len(self.positions):
             raise IndexError(f"frame {k} out of range for a recording of {len(self.positions)} samples")
         k = k % len(self.positions)
+        self._frame_cells = prepared if prepared is not None else self.prepare(k)
+        if self.raster and not self.overlays:
+            # floor and walls do not move: the frame is the background with the overlays filled in
+            self.last_geoms = 0
+            return self._raster.paint(self._background.copy(), k, self._frame_cells)
         self.poser.set(self.data, self.positions[k])
         mj.mj_forward(self.model, self.data)
         self.renderer.update_scene(self.data, camera=CAMERA_NAME, scene_option=self._option)
-        self._frame_cells = prepared if prepared is not None else self.prepare(k)
         scn = self.renderer.scene
         start = scn.ngeom
         for overlay in self.overlays:
             overlay(scn, k)
         self.last_geoms = scn.ngeom - start
-        return self.renderer.render()
+        img = self.renderer.render()
+        return self._raster.paint(img, k, self._frame_cells) if self.raster else img
 
     def close(self) -> None:
         """Release the GL context."""
