@@ -60,8 +60,10 @@ def bench_command(args) -> int:
     rows = []
     for name in names:
         if name == "render":
-            # rendering + encoding throughput on 10 s of study 1 (30 robots), two repeats
+            # rendering + encoding throughput on 10 s of study 1 (30 robots), two repeats, then on
+            # 2 s of 1024 robots in 256 rooms
             rows.append(render.benchmark("study1", duration=10.0, repeats=2))
+            rows.append(render.benchmark_office(256, duration=2.0, repeats=2))
         else:
             rows += bench.run_suite(name, args.repeats)
     if args.json:

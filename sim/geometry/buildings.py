@@ -4,8 +4,8 @@ The grid has ``nx × ny`` rooms of side 1 (centre to centre).  The walls between
 rooms are ``wall`` thick and each has one door of width ``door`` in its middle;
 the outer wall is ∂A itself.  Where walls cross, inside the building, they form
 a plus-shaped hole of 12 vertices; where an inner wall meets the outer one, a
-notch of 4 vertices, so the building has 12·(nx − 1)(ny − 1) + 4·(nx + ny) − 4 +
-4 vertices (4 rooms: 32; 256 rooms: 2944).  Every coordinate is a multiple of
+notch of 4 vertices, so the building has 12·(nx − 1)(ny − 1) + 8·(nx + ny) − 12
+vertices (4 rooms: 32; 256 rooms: 2944).  Every coordinate is a multiple of
 1/64 for the defaults, so the vertices are exact in binary.
 
 Examples

@@ -245,7 +245,14 @@ def _visibility_of(arrays: _Arrays, p, pts, labels, first_v, last_v, exact) -> V
     return Visibility(p, pts, labels, boundary, float(exact))
 
 
-def visibilities(env: Environment, points, exact_within=None, *, limited: bool | None = None) -> list:
+def visibilities(
+    env: Environment,
+    points,
+    exact_within=None,
+    *,
+    limited: bool | None = None,
+    full_share: float = LIMITED_FULL_SHARE,
+) -> list:
     """The visibility polygons of many points, each exact within its radius (see "Range-limited visibility").
 
     Parameters
@@ -259,6 +266,9 @@ def visibilities(env: Environment, points, exact_within=None, *, limited: bool |
         Force (True) or forbid (False) the range-limited sweep; by default it is taken
         in environments of at least ``LIMITED_MIN_VERTICES`` vertices.  Either gives
         the same polygon inside the radius.
+    full_share : float
+        A range-limited sweep that would take in more than this share of the edges runs the
+        full sweep instead (1: only when it would take in all of them).
 
     Raises
     ------
@@ -285,7 +295,7 @@ def visibilities(env: Environment, points, exact_within=None, *, limited: bool |
     _check_points(env, P, arrays)
     pts, labels, ptr, first, last, ex = limited_sweeps(
         P, np.where(exact > 0, exact, np.inf), arrays.vertices, arrays.nxt, arrays.prv, arrays.tol,
-        arrays.grids, LIMITED_FULL_SHARE,
+        arrays.grids, float(full_share),
     )  # fmt: skip
     out = []
     for i in range(len(P)):

@@ -9,7 +9,8 @@ The public names of the drawing modules, in one place:
 * :mod:`sim.viz.shapes`: :func:`simplify_indices` and the other drawing geometry;
 * :mod:`sim.viz.colours`: :func:`robot_colors`.
 
-and :func:`benchmark`, the throughput of rendering and encoding a real run.
+and :func:`benchmark` / :func:`benchmark_office`, the throughput of rendering and encoding a
+real run (a bundled scenario, or 1024 robots in 256 rooms).
 
 Importing this module is cheap: mujoco and imageio load when a frame is
 first rendered or written.  MUJOCO_GL must name a working backend before
@@ -24,7 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
+import controllers
 from sim.errors import RenderError
+from sim.experiments.bench import scale_deployment
 from sim.experiments.run import build_world
 from sim.experiments.scenario import load_scenario
 from sim.viz.cellworker import POOL_MIN_FRAMES
@@ -32,6 +35,7 @@ from sim.viz.colours import robot_colors
 from sim.viz.frames import CAMERA_NAME, FrameRenderer, Overlay, RenderStyle, render_frame
 from sim.viz.shapes import simplify_indices
 from sim.viz.video import RenderStats, frame_indices, render_video, video_writer
+from sim.world import MJCFOptions, World, WorldConfig
 
 __all__ = [
     "CAMERA_NAME",
@@ -42,6 +46,7 @@ __all__ = [
     "RenderStats",
     "RenderStyle",
     "benchmark",
+    "benchmark_office",
     "frame_indices",
     "render_frame",
     "render_video",
@@ -80,22 +85,60 @@ def benchmark(
         print(out["fps_precomputed"], out["fps_inline"], out["fps_worker"])
     """
     rec = build_world(load_scenario(scenario)).run(duration)
+    return {"scenario": scenario, **_throughput(rec, None, size, repeats)}
+
+
+def benchmark_office(
+    rooms: int = 256, *, duration: float = 2.0, size: tuple[int, int] = (1280, 720), repeats: int = 2
+) -> dict:
+    """:func:`benchmark` on a swarm the size of the ``bench scale`` suite: 4 robots in each of ``rooms`` rooms.
+
+    The deployment is :func:`sim.experiments.bench.scale_deployment` (1024 robots in 256 rooms by
+    default), run for ``duration`` seconds under the paper's law with room-sized bodies and walls
+    (the diam(A)-relative MJCF defaults would make them as big as a room); at this size the
+    overlays are drawn into the pixels (:mod:`sim.viz.raster`).
+
+    Examples
+    --------
+    It needs a GL context, so this example is not a doctest::
+
+        out = benchmark_office(256)
+        print(out["robots"], out["fps_precomputed"], out["fps_inline"], out["fps_worker"])
+    """
+    env, x, r = scale_deployment(rooms)
+    config = WorldConfig(mjcf=MJCFOptions(robot_radius=0.02, wall_height=0.3, wall_thickness=0.05))
+    # clear of the walls by more than a body: the deployment's margin is 0.05 from the walls
+    world = World(env, x, r, controllers.make("visibility-power", {}), config=config)
+    rec = world.run(duration)
+    return {"scenario": env.name, **_throughput(rec, world.xml, size, repeats)}
+
+
+def _throughput(rec, model_xml, size, repeats) -> dict:
+    """The measurements of :func:`benchmark` on the recording ``rec``."""
     idx = np.arange(len(rec.times))
     rows = {"precomputed": [], "inline": [], "worker": []}
     parts = {"cells": [], "render": [], "encode": [], "geoms": []}
     with tempfile.TemporaryDirectory() as tmp:
         for rep in range(repeats):
-            with FrameRenderer(rec, size=size) as fr:
+            with FrameRenderer(rec, size=size, model_xml=model_xml) as fr:
                 fps, part = _precomputed(fr, idx, Path(tmp) / f"p{rep}.mp4")
+                overlay = "raster" if fr.raster else "geoms"
             rows["precomputed"].append(fps)
             for key, value in part.items():
                 parts[key].append(value)
             for mode, worker in (("inline", False), ("worker", True)):
-                st = render_video(rec, Path(tmp) / f"{mode}{rep}.mp4", frames=idx, size=size, worker=worker)
+                st = render_video(
+                    rec,
+                    Path(tmp) / f"{mode}{rep}.mp4",
+                    frames=idx,
+                    size=size,
+                    worker=worker,
+                    model_xml=model_xml,
+                )
                 rows[mode].append(st.frames / st.seconds)
     return {
-        "scenario": scenario,
         "robots": len(rec.radii),
+        "overlay": overlay,
         "size": list(size),
         "frames": len(idx),
         "repeats": repeats,

@@ -26,3 +26,23 @@ def test_tessellation_benchmark_reports_medians():
 def test_median_timer_rejects_zero_repeats():
     with pytest.raises(ValueError, match="repeats must be at least 1, got 0"):
         median_seconds(lambda: None, 0)
+
+
+def test_scale_suite_rows_and_growth():
+    from sim.experiments.bench import bench_scale, scale_deployment
+
+    rows = bench_scale(repeats=1, rooms=(4, 16))
+    grids, growth = rows[:-1], rows[-1]
+    assert [(r["rooms"], r["vertices"], r["robots"]) for r in grids] == [(4, 32, 16), (16, 160, 64)]
+    for r in grids:
+        assert r["step_per_robot_ms"] == pytest.approx(r["step_cpu_ms"] / r["robots"])
+        assert 0 < r["H_per_robot_ms"] and 0 < r["step_wall_ms"]
+    assert growth["step"] == pytest.approx(grids[1]["step_per_robot_ms"] / grids[0]["step_per_robot_ms"])
+    with pytest.raises(ValueError, match="rooms must be a square number, got 5"):
+        scale_deployment(5)
+
+
+def test_bench_command_knows_the_scale_suite():
+    from sim.cli.app import build_parser
+
+    assert build_parser().parse_args(["bench", "scale"]).suite == "scale"

@@ -243,7 +243,7 @@ def _limited_one(px, py, rho, V, nxt, prv, tol, grids, full_share, scratch, qid)
     while True:
         qid += 2
         n_cand = edges_near(px, py, R, V, nxt, egrid, stamp_e, qid, cand)
-        if n_cand > full_share * m:
+        if n_cand > full_share * m or n_cand == m:
             break
         Vl, nl, pl, live, glob = _local_arrays(
             px, py, R, V, nxt, prv, cand, n_cand, stamp_e, qid, stamp_v, loc
