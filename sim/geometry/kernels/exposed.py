@@ -28,6 +28,7 @@ from sim.geometry.kernels.primitives import (
     reflex_reach,
     ring_breaks_arc,
     ring_breaks_segment,
+    sort_head,
 )
 
 __all__ = ["exposed_one", "uniform_gradient", "uniform_union_area"]
@@ -84,7 +85,7 @@ def exposed_one(i, nbs, cx, cy, cr, V, L, vstart, eps):
             if math.isfinite(cr[j]):
                 n = circle_breaks_segment(P0, P1, Q0, Q1, cx[j], cy[j], cr[j], buf, n)
             n = ring_breaks_segment(P0, P1, Q0, Q1, V, vstart[j], vstart[j + 1], buf, n)
-        ts = np.sort(buf[:n])
+        ts = sort_head(buf, n)
         prev = 0.0
         for q in range(n + 1):
             nxt = ts[q] if q < n else 1.0
@@ -125,7 +126,7 @@ def exposed_one(i, nbs, cx, cy, cr, V, L, vstart, eps):
             j = nbs[q]
             n = circle_breaks_arc(ox, oy, r, t0, t1, cx[j], cy[j], cr[j], buf, n)
             n = ring_breaks_arc(ox, oy, r, t0, t1, V, vstart[j], vstart[j + 1], buf, n)
-        ts = np.sort(buf[:n])
+        ts = sort_head(buf, n)
         prev = t0
         for q in range(n + 1):
             nxt = ts[q] if q < n else t1

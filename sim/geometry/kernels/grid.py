@@ -149,9 +149,11 @@ def edges_near(px, py, radius, V, nxt, grid, stamp, qid, out):
 @numba.njit(cache=True)
 def _near_ray(qx, qy, ux, uy, tol):
     """Whether the point q (relative to the ray's origin) lies within the angle ``tol`` of direction u."""
-    cr = qx * uy - qy * ux
     dt = qx * ux + qy * uy
-    return dt > 0.0 and abs(cr) <= tol * math.hypot(qx, qy) * math.hypot(ux, uy)
+    if not dt > 0.0:
+        return False
+    cr = qx * uy - qy * ux
+    return cr * cr <= tol * tol * (qx * qx + qy * qy) * (ux * ux + uy * uy)
 
 
 @numba.njit(cache=True)

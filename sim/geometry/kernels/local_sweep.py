@@ -239,7 +239,7 @@ def _limited_one(px, py, rho, V, nxt, prv, tol, grids, full_share, scratch, qid)
     egrid = grids[0]
     m = V.shape[0]
     pad = grids[2]
-    R = 2.0 * rho
+    R = 1.25 * rho
     while True:
         qid += 2
         n_cand = edges_near(px, py, R, V, nxt, egrid, stamp_e, qid, cand)
@@ -275,7 +275,7 @@ def _limited_one(px, py, rho, V, nxt, prv, tol, grids, full_share, scratch, qid)
                 f_g = glob[f_v] if f_v >= 0 else -1
                 l_g = glob[l_v] if l_v >= 0 else -1
                 return pts, lab, f_g, l_g, rho_eff, qid
-        R = max(2.0 * R, 1.5 * rho_eff) if math.isfinite(rho_eff) else 2.0 * R
+        R = max(2.0 * R, 1.25 * rho_eff) if math.isfinite(rho_eff) else 2.0 * R
     pts, lab, _pv, f_v, l_v, _trimmed = sweep_subset(px, py, V, nxt, prv, np.ones(m, dtype=np.bool_), tol)
     return pts, lab, f_v, l_v, np.inf, qid
 

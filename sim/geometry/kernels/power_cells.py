@@ -26,6 +26,7 @@ from sim.geometry.kernels.primitives import (
     ring_breaks_arc,
     ring_breaks_segment,
     segment_distance,
+    sort_head,
 )
 
 __all__ = ["cell_one", "cells_all"]
@@ -181,7 +182,7 @@ def _cell_segments(i, nbs, mode, bx, by, bc, cx, cy, cr, V, vstart, eps, shared_
             n = ring_breaks_segment(P0, P1, Q0, Q1, V, vstart[j], vstart[j + 1], buf, n)
             if mode[q] == 0:
                 n = line_breaks_segment(P0, P1, Q0, Q1, bx[q], by[q], bc[q], buf, n)
-        ts = np.sort(buf[:n])
+        ts = sort_head(buf, n)
         prev = 0.0
         for q in range(n + 1):
             nxt = ts[q] if q < n else 1.0
@@ -222,7 +223,7 @@ def _cell_arcs(i, nbs, mode, bx, by, bc, cx, cy, cr, V, vstart, eps, arcs1):
             n = ring_breaks_arc(ox, oy, r, t0, t1, V, vstart[j], vstart[j + 1], buf, n)
             if mode[q] == 0:
                 n = line_breaks_arc(ox, oy, r, t0, t1, bx[q], by[q], bc[q], buf, n)
-        ts = np.sort(buf[:n])
+        ts = sort_head(buf, n)
         prev = t0
         for q in range(n + 1):
             nxt = ts[q] if q < n else t1

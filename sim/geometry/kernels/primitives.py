@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 
 import numba
+import numpy as np
 
 from sim.geometry.constants import EDGE_SLACK, KINK_TURN
 
@@ -28,6 +29,7 @@ __all__ = [
     "ring_breaks_arc",
     "ring_breaks_segment",
     "segment_distance",
+    "sort_head",
     "turn",
 ]
 
@@ -238,3 +240,23 @@ def segment_distance(ax, ay, bx, by):
     dd = dx * dx + dy * dy
     t = 0.0 if dd == 0.0 else min(1.0, max(0.0, -(ax * dx + ay * dy) / dd))
     return math.hypot(ax + t * dx, ay + t * dy)
+
+
+@numba.njit(cache=True)
+def sort_head(buf, n):
+    """Sort ``buf[:n]`` in place and return that view: insertion sort, as a piece has few breakpoints.
+
+    The order of a float array is unique up to equal values, so this gives what ``np.sort`` gives
+    (which sorts the long ones).
+    """
+    if n > 48:
+        buf[:n] = np.sort(buf[:n])
+        return buf[:n]
+    for u in range(1, n):
+        v = buf[u]
+        w = u - 1
+        while w >= 0 and buf[w] > v:
+            buf[w + 1] = buf[w]
+            w -= 1
+        buf[w + 1] = v
+    return buf[:n]
