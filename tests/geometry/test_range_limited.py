@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 import pytest
+import shapely
 
 from sim.geometry import office_grid, room_points
 from sim.geometry.constants import CLOSURE, FRONTIER
@@ -171,3 +172,36 @@ def test_bad_points_are_named_as_by_the_full_sweep(office):
         visibilities(env, [(0.5, 0.5), (7.0, 7.0)], [0.3, 0.3], limited=True)
     with pytest.raises(ValueError, match="2 points but 1 exact_within"):
         visibilities(env, [(0.5, 0.5), (1.5, 1.5)], [0.3], limited=True)
+
+
+def _forest(seed: int, count: int = 150):
+    """A 10 x 10 hall with ``count`` random square pillars, apart from each other and from the walls."""
+    from sim.geometry import Environment
+
+    rng = np.random.default_rng(seed)
+    pillars = []
+    while len(pillars) < count:
+        c, h = rng.uniform(0.5, 9.5, 2), rng.uniform(0.03, 0.12)
+        box = shapely.box(c[0] - h, c[1] - h, c[0] + h, c[1] + h).buffer(0.02, join_style="mitre")
+        if all(not box.intersects(p) for p, _ in pillars):
+            pillars.append(
+                (
+                    box,
+                    [(c[0] - h, c[1] - h), (c[0] + h, c[1] - h), (c[0] + h, c[1] + h), (c[0] - h, c[1] + h)],
+                )
+            )
+    return Environment([(0, 0), (10, 0), (10, 10), (0, 10)], [q for _, q in pillars], name="forest")
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_forest_of_pillars(seed):
+    """Frontiers everywhere: rays past a near pillar end on far ones, often beyond the walls swept."""
+    env = _forest(seed)
+    rng = np.random.default_rng(seed)
+    pts = uniform_points(env, 150, rng)
+    r = rng.uniform(0.2, 1.5, len(pts))
+    full = [visibility(env, p) for p in pts]
+    limited = visibilities(env, pts, r, limited=True)
+    for f, lim, ri in zip(full, limited, r, strict=True):
+        assert_same_inside(f, lim, ri)
+    assert np.mean([math.isfinite(v.exact_within) for v in limited]) > 0.5

@@ -154,7 +154,8 @@ def _reach_out(px, py, pts, lab, pv, inner, outer, n_real, local, grids, stamps,
     """First pass of the check: patch frontier far ends, test walls that reach out of B(x, R).
 
     Returns (ok, trusted point?, patched point?, verified piece?); ``pts`` and ``pv`` are patched
-    in place.  ``local = (Vl, glob, V, nxt)``, ``grids = (edge grid, vertex grid)``.
+    in place, and a patched frontier counts as verified.  ``local = (Vl, glob, V, nxt)``,
+    ``grids = (edge grid, vertex grid)``.
     """
     Vl, glob, V, nxt = local
     stamp_e, stamp_v = stamps
@@ -181,6 +182,7 @@ def _reach_out(px, py, pts, lab, pv, inner, outer, n_real, local, grids, stamps,
             pv[far] = -1
             trusted[far] = True
             patched[far] = True
+            verified[s] = True
         elif 0 <= lab[s] < n_real and not (patched[s] or patched[t]):
             # walls ending at a vertex of the piece touch its triangle there only
             ends = (glob[pv[s]] if 0 <= pv[s] < n_real else -1, glob[pv[t]] if 0 <= pv[t] < n_real else -1)
@@ -214,7 +216,9 @@ def _certified(px, py, rho, R, pts, lab, pv, local, grids, stamps, qid, pad):
         t = (s + 1) % n
         if _piece_distance(px, py, pts, s) > outer:
             continue
-        if not (verified[s] or (trusted[s] and trusted[t])):
+        # the piece beyond a patched far end ran along the edge the sweep saw there, not the true one
+        beyond_patch = (patched[s] or patched[t]) and not (verified[s] and lab[s] == FRONTIER)
+        if beyond_patch or not (verified[s] or (trusted[s] and trusted[t])):
             return False, rho_eff
         for q in (s, t):
             ux = pts[q, 0] - px
