@@ -20,6 +20,7 @@ import numba
 import numpy as np
 
 from sim.geometry.arcs import chord_step
+from sim.geometry.kernels.primitives import sort_head
 
 __all__ = [
     "RasterOverlays",
@@ -66,14 +67,7 @@ def fill_outlines(img, allowed, edges, ptr, rgb):
                     m += 1
             if m < 2:
                 continue
-            # insertion sort: a scanline crosses a handful of edges
-            for u in range(1, m):
-                v = xs[u]
-                w = u - 1
-                while w >= 0 and xs[w] > v:
-                    xs[w + 1] = xs[w]
-                    w -= 1
-                xs[w + 1] = v
+            sort_head(xs, m)  # in place: a scanline crosses a handful of edges
             for s in range(0, m - 1, 2):
                 c0 = max(0, math.ceil(xs[s] - 0.5))
                 c1 = min(W - 1, math.ceil(xs[s + 1] - 0.5) - 1)

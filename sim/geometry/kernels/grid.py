@@ -156,6 +156,25 @@ def _near_ray(qx, qy, ux, uy, tol):
     return cr * cr <= tol * tol * (qx * qx + qy * qy) * (ux * ux + uy * uy)
 
 
+@numba.njit(cache=True, inline="always")
+def _gone(i, j, step_i, step_j, nx, ny):
+    """Whether the walk is outside the grid and moving away from it."""
+    return (
+        (i < 0 and step_i < 0)
+        or (i >= nx and step_i > 0)
+        or (j < 0 and step_j < 0)
+        or (j >= ny and step_j > 0)
+    )
+
+
+@numba.njit(cache=True, inline="always")
+def _advance(i, j, t_max_x, t_max_y, step_i, step_j, t_dx, t_dy):
+    """One step of the walk into the next cell the ray crosses: (i, j, next crossings)."""
+    if t_max_x < t_max_y:
+        return i + step_i, j, t_max_x + t_dx, t_max_y
+    return i, j + step_j, t_max_x, t_max_y + t_dy
+
+
 @numba.njit(cache=True)
 def ray_meets_vertex(px, py, ux, uy, V, grid, skip, skip_id, tol):
     """Whether some vertex k with ``skip[k] != skip_id`` lies within the angle ``tol`` of the ray p + t·u, t > 0.
@@ -172,19 +191,9 @@ def ray_meets_vertex(px, py, ux, uy, V, grid, skip, skip_id, tol):
                 k = vert_idx[s]
                 if skip[k] != skip_id and _near_ray(V[k, 0] - px, V[k, 1] - py, ux, uy, tol):
                     return True
-        elif (
-            (i < 0 and step_i < 0)
-            or (i >= nx and step_i > 0)
-            or (j < 0 and step_j < 0)
-            or (j >= ny and step_j > 0)
-        ):
+        elif _gone(i, j, step_i, step_j, nx, ny):
             return False
-        if t_max_x < t_max_y:
-            t_max_x += t_dx
-            i += step_i
-        else:
-            t_max_y += t_dy
-            j += step_j
+        i, j, t_max_x, t_max_y = _advance(i, j, t_max_x, t_max_y, step_i, step_j, t_dx, t_dy)
     return False
 
 
@@ -248,21 +257,11 @@ def ray_first_edge(px, py, ux, uy, t_from, skip_v, V, nxt, grid, pad):
                         best = e
                     elif t < second_t:
                         second_t = t
-        elif (
-            (i < 0 and step_i < 0)
-            or (i >= nx and step_i > 0)
-            or (j < 0 and step_j < 0)
-            or (j >= ny and step_j > 0)
-        ):
+        elif _gone(i, j, step_i, step_j, nx, ny):
             break
         if min(t_max_x, t_max_y) * un > best_t * un + 2.0 * pad:
             break
-        if t_max_x < t_max_y:
-            t_max_x += t_dx
-            i += step_i
-        else:
-            t_max_y += t_dy
-            j += step_j
+        i, j, t_max_x, t_max_y = _advance(i, j, t_max_x, t_max_y, step_i, step_j, t_dx, t_dy)
     return best, best_t, second_t
 
 
