@@ -95,7 +95,9 @@ def benchmark_office(
 
     The deployment is :func:`sim.experiments.bench.scale_deployment` (1024 robots in 256 rooms by
     default), run for ``duration`` seconds under the paper's law with room-sized bodies and walls
-    (the diam(A)-relative MJCF defaults would make them as big as a room); at this size the
+    (the diam(A)-relative MJCF defaults would make them as big as a room) and a gain of |A|, so
+    that the robots move as far per step as in a room of unit area (H is a fraction of A).  Every
+    frame is rendered (``still_px=0``: no frame repeats the one before); at this size the
     overlays are drawn into the pixels (:mod:`sim.viz.raster`).
 
     Examples
@@ -108,19 +110,19 @@ def benchmark_office(
     env, x, r = scale_deployment(rooms)
     config = WorldConfig(mjcf=MJCFOptions(robot_radius=0.02, wall_height=0.3, wall_thickness=0.05))
     # clear of the walls by more than a body: the deployment's margin is 0.05 from the walls
-    world = World(env, x, r, controllers.make("visibility-power", {}), config=config)
+    world = World(env, x, r, controllers.make("visibility-power", {"gain": env.area}), config=config)
     rec = world.run(duration)
-    return {"scenario": env.name, **_throughput(rec, world.xml, size, repeats)}
+    return {"scenario": env.name, **_throughput(rec, world.xml, size, repeats, RenderStyle(still_px=0))}
 
 
-def _throughput(rec, model_xml, size, repeats) -> dict:
+def _throughput(rec, model_xml, size, repeats, style=None) -> dict:
     """The measurements of :func:`benchmark` on the recording ``rec``."""
     idx = np.arange(len(rec.times))
     rows = {"precomputed": [], "inline": [], "worker": []}
     parts = {"cells": [], "render": [], "encode": [], "geoms": []}
     with tempfile.TemporaryDirectory() as tmp:
         for rep in range(repeats):
-            with FrameRenderer(rec, size=size, model_xml=model_xml) as fr:
+            with FrameRenderer(rec, size=size, model_xml=model_xml, style=style) as fr:
                 fps, part = _precomputed(fr, idx, Path(tmp) / f"p{rep}.mp4")
                 overlay = "raster" if fr.raster else "geoms"
             rows["precomputed"].append(fps)
@@ -134,6 +136,7 @@ def _throughput(rec, model_xml, size, repeats) -> dict:
                     size=size,
                     worker=worker,
                     model_xml=model_xml,
+                    style=style,
                 )
                 rows[mode].append(st.frames / st.seconds)
     return {
