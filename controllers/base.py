@@ -21,6 +21,7 @@ import numpy as np
 
 from sim.errors import InvalidParameter, InvalidRobots
 from sim.geometry.environment import Environment
+from sim.geometry.geodesic import wedge_fans
 from sim.geometry.neighbours import communication_lists
 from sim.geometry.union import Density, as_density, effective_radii, validate_robots
 from sim.geometry.visibility import Visibility, visibility
@@ -32,6 +33,7 @@ __all__ = [
     "check_map_law",
     "check_view",
     "communication_neighbours",
+    "covered_area_gradient",
     "effective_radii",
     "limit_speed",
     "local_view",
@@ -67,8 +69,10 @@ class LocalView:
         The common radius R_∞ ≥ diam(conv A) that stands for an unlimited sensor
         in power distances (study 5 of the paper).
     area : float
-        |A|, the normalising constant of the uniform density φ = 1/|A| (a
-        scalar every robot is configured with, not a map).
+        |A| (a scalar every robot can be configured with, not a map): it turns
+        ∂H/∂x_i into the gradient of the covered area for a normalised density
+        (:func:`covered_area_gradient`).  The paper's law with the uniform
+        density does not use it.
     density : Density or None
         φ; ``None`` is the uniform density.
     period : float or None
@@ -199,6 +203,29 @@ def local_views(env, positions, radii, density=None, visibilities=None, period=N
     return [_view(env, x, r, i, idx[ptr[i] : ptr[i + 1]], density, vis, period, radii) for i in range(len(x))]
 
 
+def covered_area_gradient(view: LocalView, dH) -> np.ndarray:
+    """The vector every law's gain multiplies: |A| · ∂H/∂x_i, the gradient of the covered area.
+
+    H (eq. 2) is a fraction of A, so ∂H/∂x_i has units 1/length and its size
+    scales as 1/|A|.  For the uniform density (φ = 1/|A|), |A| · H is the
+    covered area |∪_i C_i|, so |A| · ∂H/∂x_i = ∂|∪_i C_i|/∂x_i has units of
+    length: u_i = gain · ∂|∪_i C_i|/∂x_i is a velocity for a gain in 1/s, and
+    scaling A, the positions and the radii by s scales u_i by s and leaves
+    H(t) unchanged.  For a normalised density φ (∫_A φ = 1) the same scaling
+    gives |A| · ∫_{∪ C_i} φ, the φ-weighted covered area, which is the covered
+    area when φ is uniform; so the gain keeps its units (1/s) and its meaning
+    for every φ.
+
+    Examples
+    --------
+    >>> env = Environment([(0, 0), (2, 0), (2, 2), (0, 2)])
+    >>> view = local_view(env, [(1.0, 1.0)], [0.5], 0)
+    >>> covered_area_gradient(view, [0.25, -0.5]).tolist()  # |A| = 4
+    [1.0, -2.0]
+    """
+    return view.area * np.asarray(dH, dtype=float)
+
+
 def limit_speed(u: np.ndarray, gain: float, max_speed: float) -> np.ndarray:
     """``gain * u``, scaled down (keeping its direction) so its norm is at most ``max_speed``.
 
@@ -221,6 +248,14 @@ def project_at_boundary(view: LocalView, u: np.ndarray) -> np.ndarray:
     direction t that keeps the larger part of it, which is eq. (31) with
     θ_i the angle between u and that wall, or by 0 if it points away from both.
 
+    At a pinch (a point where two rings of ∂A touch) A has several wedges, and
+    VP_i has one fan in each (:func:`sim.geometry.geodesic.wedge_fans`): the
+    feasible directions are those into any of them.  u is kept if it points into
+    one; otherwise it goes to the nearest feasible direction, the projection on
+    the wedge that keeps the most of it (for a projection p on a cone,
+    ‖u − p‖² = ‖u‖² − ‖p‖²; a tie goes to the first fan of VP_i).  The robot
+    then leaves the pinch into that wedge.
+
     Examples
     --------
     >>> env = Environment([(0, 0), (2, 0), (2, 2), (0, 2)])
@@ -229,18 +264,31 @@ def project_at_boundary(view: LocalView, u: np.ndarray) -> np.ndarray:
     [1.0, 0.0]
     >>> project_at_boundary(view, np.array([1.0, 1.0])).tolist()
     [1.0, 1.0]
+
+    A triangle touching the floor at (2, 0) splits A there into two wedges of 45°:
+
+    >>> env = Environment([(0, 0), (4, 0), (4, 4), (0, 4)], [[(2, 0), (3, 1), (1, 1)]])
+    >>> view = local_view(env, [(2.0, 0.0)], [0.5], 0)
+    >>> project_at_boundary(view, np.array([0.0, 1.0])).round(12).tolist()  # into the triangle
+    [0.5, 0.5]
+    >>> project_at_boundary(view, np.array([-1.0, 0.2])).tolist()  # into the left wedge: kept
+    [-1.0, 0.2]
     """
     dirs = view.visibility.boundary
     if dirs is None or not np.any(u):
         return u
-    t_out, t_in = dirs
-    # the wedge from t_out counter-clockwise to t_in is the inside of A
-    a_in = math.atan2(t_in[0] * t_out[1] - t_in[1] * t_out[0], t_in @ t_out)
-    width = (-a_in) % (2 * math.pi)
-    a_u = (-math.atan2(u[0] * t_out[1] - u[1] * t_out[0], u @ t_out)) % (2 * math.pi)
-    if a_u <= width:
-        return u
-    best = max((max(0.0, float(u @ t)) * t for t in (t_out, t_in)), key=lambda p: float(p @ p))
+    fans = wedge_fans(view.visibility)
+    best = None
+    for t_out, t_in in [f.boundary for f in fans] if fans else [dirs]:
+        # the wedge from t_out counter-clockwise to t_in is the inside of A
+        a_in = math.atan2(t_in[0] * t_out[1] - t_in[1] * t_out[0], t_in @ t_out)
+        width = (-a_in) % (2 * math.pi)
+        a_u = (-math.atan2(u[0] * t_out[1] - u[1] * t_out[0], u @ t_out)) % (2 * math.pi)
+        if a_u <= width:
+            return u
+        p = max((max(0.0, float(u @ t)) * t for t in (t_out, t_in)), key=lambda p: float(p @ p))
+        if best is None or float(p @ p) > float(best @ best):
+            best = p
     return best
 
 
@@ -248,7 +296,12 @@ def project_at_boundary(view: LocalView, u: np.ndarray) -> np.ndarray:
 
 
 def check_gains(owner: str, gain, max_speed) -> None:
-    """Every law's gain (positive, finite) and speed limit (positive; ``inf`` for none).
+    """Every law's gain (positive, finite, in 1/s) and speed limit (positive; ``inf``, the default, for none).
+
+    The gain multiplies :func:`covered_area_gradient`, so it is a rate (1/s)
+    and needs no length: the same gain works for a map in millimetres or in
+    kilometres.  ``max_speed`` is a physical cap (length units per second);
+    no law caps the speed unless it is given.
 
     A value that is not a number is a ``TypeError``; one out of range an
     :class:`~sim.errors.InvalidParameter` naming ``owner`` and the key.

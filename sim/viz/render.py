@@ -95,8 +95,8 @@ def benchmark_office(
 
     The deployment is :func:`sim.experiments.bench.scale_deployment` (1024 robots in 256 rooms by
     default), run for ``duration`` seconds under the paper's law with room-sized bodies and walls
-    (the diam(A)-relative MJCF defaults would make them as big as a room) and a gain of |A|, so
-    that the robots move as far per step as in a room of unit area (H is a fraction of A).  Every
+    (the diam(A)-relative MJCF defaults would make them as big as a room) and the default gain,
+    which is scale-free (a rate on the covered area's gradient).  Every
     frame is rendered (``still_px=0``: no frame repeats the one before); at this size the
     overlays are drawn into the pixels (:mod:`sim.viz.raster`).
 
@@ -110,7 +110,7 @@ def benchmark_office(
     env, x, r = scale_deployment(rooms)
     config = WorldConfig(mjcf=MJCFOptions(robot_radius=0.02, wall_height=0.3, wall_thickness=0.05))
     # clear of the walls by more than a body: the deployment's margin is 0.05 from the walls
-    world = World(env, x, r, controllers.make("visibility-power", {"gain": env.area}), config=config)
+    world = World(env, x, r, controllers.make("visibility-power", {}), config=config)
     rec = world.run(duration)
     return {"scenario": env.name, **_throughput(rec, world.xml, size, repeats, RenderStyle(still_px=0))}
 

@@ -312,7 +312,14 @@ BAD_RUNS = [
     ),
     (
         "robot in the wall",
-        lambda tmp: ["run", str(_bad_scenario(tmp, "[0.3, 0.3]", "[0.001, 0.3]"))],
+        lambda tmp: [
+            "run",
+            str(_bad_scenario(tmp, "[0.3, 0.3]", "[0.001, 0.3]")),
+            "--set",
+            "world.contact=body",
+            "--set",
+            "world.body_radius=0.01",
+        ],
         r"bad\.toml: robot 0: .*closer than its body radius",
     ),
     (
@@ -436,7 +443,7 @@ def test_other_bad_input(tmp_path, capsys, label, argv, pattern):
     assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before  # nothing written
 
 
-COMMANDS = ["run", "list", "render", "compare", "crosscheck", "bench", "sweep", "reproduce"]
+COMMANDS = ["run", "list", "render", "compare", "crosscheck", "bench", "sweep", "reproduce", "import"]
 
 
 def _subparsers():

@@ -20,6 +20,7 @@ from sim.geometry.kernels import reflex_reach
 from sim.geometry.sampling import uniform_points
 from sim.geometry.visibility import star_disc, visibilities, visibility
 from tests.support.catalogue import CASES
+from tests.support.pinches import PINCHES, pinch_domain, pinch_points
 
 ARC_TOL = 1e-12
 """Radians.  The clip of a visibility polygon to a disc sums each arc's sweep from the turns of the
@@ -205,3 +206,18 @@ def test_forest_of_pillars(seed):
     for f, lim, ri in zip(full, limited, r, strict=True):
         assert_same_inside(f, lim, ri)
     assert np.mean([math.isfinite(v.exact_within) for v in limited]) > 0.5
+
+
+@pytest.mark.parametrize("name", sorted(PINCHES))
+def test_pinch_domains(name):
+    """Rings that touch at a point: at the pinch the range-limited sweep keeps every wedge's fan."""
+    env = pinch_domain(name)
+    rng = np.random.default_rng(5)
+    pts = np.array([p for _kind, p in pinch_points(env)] + uniform_points(env, 30, rng).tolist())
+    r = rng.uniform(0.05, 0.3, len(pts)) * env.diameter
+    full = [visibility(env, p) for p in pts]
+    limited = visibilities(env, pts, r, limited=True, full_share=1.0)
+    for f, lim, ri in zip(full, limited, r, strict=True):
+        assert_same_inside(f, lim, ri)
+    # measured 36-78 % across these domains: the fallback to the full sweep is not what answers
+    assert np.mean([math.isfinite(v.exact_within) for v in limited]) > 0.3
