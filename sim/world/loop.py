@@ -5,8 +5,9 @@ One control step (:meth:`World.step`), every ``ctrl_dt`` seconds:
 1. read the joint positions x_i;
 2. sense: each robot's visibility polygon VP_i, analytic (``sim.geometry.visibility``)
    or rebuilt from K MuJoCo ray casts (``sensing="rays"``, ``sim.world.raycast``);
-3. build robot i's local view (``controllers.base.local_view``): its own VP
-   and the positions, radii and VPs of the robots in its communication disc;
+3. build robot i's local view (``controllers.base.local_views``, one grid search
+   for all the communication discs): its own VP and the positions, radii and VPs
+   of the robots in its communication disc;
 4. call the controller on each view, u_i = controller(view_i);
 5. write u_i as the ctrl of robot i's two velocity actuators;
 6. step the physics ``n_substeps = ctrl_dt / sim_dt`` times;
@@ -45,11 +46,11 @@ from pathlib import Path
 import numpy as np
 import shapely
 
-from controllers.base import local_view
+from controllers.base import local_views
 from controllers.events import FAIL, RobotEvent, Schedule
 from sim.errors import InvalidInput, InvalidParameter, InvalidRobots, WorldError
-from sim.geometry import Density, Environment, cells, coverage, max_coverage
-from sim.geometry.visibility import visibility
+from sim.geometry import Density, Environment, cells, coverage, effective_radii, max_coverage
+from sim.geometry.visibility import visibilities, visibility
 from sim.io import atomic_write_text
 from sim.world.mjcf import DEFAULT_OPTIONS, MJCFOptions, build, check_robots, resolved
 from sim.world.raycast import RaySensor
@@ -397,11 +398,13 @@ class World:
         if cached is None or not np.array_equal(cached[0], x):
             cached = self._vis_cache = (np.array(x, copy=True), {})
         vis = cached[1]
-        ids = range(len(x)) if ids is None else ids
-        for i in ids:
-            if i not in vis:
-                vis[i] = visibility(self.env, x[i])
-        return [vis[i] for i in ids]
+        want = range(len(x)) if ids is None else ids
+        missing = [i for i in want if i not in vis]
+        if missing:
+            # each robot's polygon need only be exact in its own sensing disc (range-limited in big maps)
+            r = effective_radii(self.env, self.radii[missing])
+            vis.update(zip(missing, visibilities(self.env, x[missing], r), strict=True))
+        return [vis[i] for i in want]
 
     @property
     def fired(self) -> tuple[FiredEvent, ...]:
@@ -436,12 +439,16 @@ class World:
         return float(coverage(self.env, x[live], self.radii[live], self.config.density, vis))
 
     def _check_inside(self, x):
-        for i, p in enumerate(x):
-            if not np.isfinite(p).all() or not self.env.contains(p):
-                raise WorldError(
-                    f"robot {i} left the environment {self.env.name!r} at t = {self.time:.6g} s: "
-                    f"position {p.tolist()} (the walls did not hold it; lower the speed or kv)"
-                )
+        # one vectorised test for all robots: the loop runs every control step
+        ok = np.isfinite(x).all(axis=1)
+        ok[ok] = shapely.intersects_xy(self.env.polygon, x[ok, 0], x[ok, 1])
+        bad = np.flatnonzero(~ok)
+        if len(bad):
+            i = int(bad[0])
+            raise WorldError(
+                f"robot {i} left the environment {self.env.name!r} at t = {self.time:.6g} s: "
+                f"position {x[i].tolist()} (the walls did not hold it; lower the speed or kv)"
+            )
 
     def step(self) -> np.ndarray:
         """One control step (read, sense, views, control, write ctrl, n_substeps physics steps).
@@ -482,18 +489,25 @@ class World:
     def _controls(self, x, vis, live) -> np.ndarray:
         """u_i of every robot: the law on the views of the robots in play (``live``; ``None``: all), 0 for
         the rest.  A view holds the robots' own ids (``index``, ``neighbour_ids``)."""
-        density = self.config.density
+        period = self.config.ctrl_dt
         if live is None:
-            u = np.empty((self.n, 2))
-            xs, rs, ids = x, self.radii, range(self.n)
+            u, ids = np.empty((self.n, 2)), range(self.n)
+            views = local_views(self.env, x, self.radii, self.config.density, vis, period=period)
         else:
-            u = np.zeros((self.n, 2))
-            xs, rs, ids = x[live], self.radii[live], live
-        for k, i in enumerate(ids):
-            view = local_view(self.env, xs, rs, k, density, vis, period=self.config.ctrl_dt)
-            if live is not None:
-                nb = tuple(int(live[j]) for j in view.neighbour_ids)
-                view = dataclasses.replace(view, index=int(i), neighbour_ids=nb)
+            u, ids = np.zeros((self.n, 2)), live
+            some = len(live) > 0
+            views = (
+                local_views(self.env, x[live], self.radii[live], self.config.density, vis, period)
+                if some
+                else []
+            )
+            views = [
+                dataclasses.replace(
+                    v, index=int(i), neighbour_ids=tuple(int(live[j]) for j in v.neighbour_ids)
+                )
+                for i, v in zip(live, views, strict=True)
+            ]
+        for i, view in zip(ids, views, strict=True):
             ui = np.asarray(self.controller(view), dtype=float)
             if ui.shape != (2,) or not np.isfinite(ui).all():
                 raise WorldError(
