@@ -606,7 +606,7 @@ class FrameRenderer:
         pts = self.positions[k, failed(self.alive, k)]
         arm = 2.0 * self.style.robot_px * self.pixel
         self.dropped_geoms += draw_crosses(
-            self._mj, scn, self._consts[2], pts, arm, self._line_w, 4 * self._z
+            self._mj, scn, self._consts[2], pts, arm, 2 * self._line_w, 4 * self._z, self.light_gain
         )
 
     def prepare(self, k: int):

@@ -64,11 +64,11 @@ def live_cell_triangles(cells_fn, env, positions, radii, on: np.ndarray, tol: fl
     return out
 
 
-def draw_crosses(mj, scn, box, points, arm: float, width: float, z: float) -> int:
+def draw_crosses(mj, scn, box, points, arm: float, width: float, z: float, light_gain=1.0) -> int:
     """Append a grey cross (two flat boxes of half-length ``arm``, width ``width``) at each of
-    ``points`` to the scene ``scn``; return how many boxes did not fit."""
+    ``points`` to the scene ``scn``, lit to show exactly the grey; return how many boxes did not fit."""
     size = np.array([arm, width / 2, 1e-3 * width])
-    grey = np.r_[np.asarray(FAILED_RGB) / 255.0, 1.0].astype(np.float32)
+    grey = np.r_[np.clip(np.asarray(FAILED_RGB) / 255.0 / light_gain, 0.0, 1.0), 1.0].astype(np.float32)
     h, g, dropped = math.sqrt(0.5), scn.ngeom, 0
     for p in points:
         for s in (h, -h):
