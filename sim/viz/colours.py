@@ -32,8 +32,8 @@ END_COLOUR = "green"
 HOLE_COLOUR = "0.75"
 """Fill of the holes (obstacles) of A in the figures (a matplotlib grey level)."""
 
-FAILED_COLOUR = "0.45"
-"""Failed robots (a cross) and the failure lines of H(t) in the figures (a matplotlib grey level)."""
-
 FAILED_RGB = (115, 115, 115)
-"""The same grey as :data:`FAILED_COLOUR`, as 8-bit RGB for the video's overlays."""
+"""Failed robots in the video (their bodies and crosses), as 8-bit RGB."""
+
+FAILED_COLOUR = tuple(c / 255 for c in FAILED_RGB)
+"""The same grey for the figures (a cross on a failed robot, the failure lines of H(t))."""

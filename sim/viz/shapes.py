@@ -13,13 +13,7 @@ import math
 import numpy as np
 import shapely
 
-__all__ = [
-    "cell_triangles",
-    "drawing_polygon",
-    "ring_mesh",
-    "simplify_indices",
-    "triangulate",
-]
+__all__ = ["cell_triangles", "drawing_polygon", "ring_mesh", "simplify_indices", "triangulate"]
 
 
 def simplify_indices(points, tol: float) -> np.ndarray:
