@@ -93,15 +93,16 @@ def test_a_joined_robot_appears_at_its_position_and_then_moves():
 
 
 def test_events_at_the_start_and_at_the_end_show_in_the_first_and_last_records():
-    ev = (RobotEvent(0.0, 0, "fail"), RobotEvent(0.5, 2, "fail"))
+    ev = (RobotEvent(0.0, 0, "fail"), RobotEvent(0.0, 4, "join", (1.2, 0.3), 0.3), RobotEvent(0.5, 2, "fail"))
     rec = World(L_ROOM, STARTS, RADII, controllers.make("visibility-power"), events=ev).run(0.5)
-    assert not rec.alive[0, 0] and rec.alive[-2, 2] and not rec.alive[-1, 2]
-    assert [e.fired_at for e in rec.events] == pytest.approx([0.0, 0.5])
-    live = [1, 2, 3]
-    assert rec.coverage[0] == pytest.approx(
-        oracle_h(L_ROOM, np.array(STARTS)[live], np.array(RADII)[live]), abs=ORACLE_TOL
-    )
+    assert rec.alive[0].tolist() == [False, True, True, True, True]
+    assert rec.alive[-2, 2] and not rec.alive[-1, 2]
+    assert [e.fired_at for e in rec.events] == pytest.approx([0.0, 0.0, 0.5])
+    live = [1, 2, 3, 4]
+    x0, r = np.array([*STARTS, (1.2, 0.3)]), np.array([*RADII, 0.3])
+    assert rec.coverage[0] == pytest.approx(oracle_h(L_ROOM, x0[live], r[live]), abs=ORACLE_TOL)
     assert rec.coverage[-1] < rec.coverage[-2]
+    assert np.any(rec.positions[-1, 4] != (1.2, 0.3))  # the robot that joined at t = 0 moves from the start
 
 
 def test_failing_every_robot_leaves_nothing_covered_and_nothing_moving():
