@@ -135,7 +135,7 @@ def headless_recording(scenario: Scenario, engine: str = "world", record_every: 
         density=density,
         events=schedule,
     )
-    x0, r = schedule.with_joins(x0, r)
+    _, r = schedule.with_joins(x0, r)
     keep = sorted(set(range(0, steps + 1, record_every)) | {steps})
     areas, nbs = [], []
     for k in keep:
