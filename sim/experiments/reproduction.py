@@ -311,7 +311,7 @@ def reproduce(
     Examples
     --------
     >>> [s.name for s in STUDIES]
-    ['study1', 'study2', 'study3', 'study4', 'study5', 'fig19', 'table1']
+    ['study1', 'study2', 'study3', 'study4', 'study5', 'fig19', 'table1', 'failures']
     >>> MODES["quick"].trials, MODES["full"].trials
     (3, 10)
     """
