@@ -14,6 +14,7 @@ mujoco_playground's renderer):
   time (one draw call instead of dozens of line segments);
 * its trajectory so far as a polyline of thin flat ``mjGEOM_BOX`` segments,
   simplified (Douglas-Peucker) to a fraction of a pixel;
+* in a run with robot events, grey crosses on the failed robots (:mod:`sim.viz.marks`);
 * then any extra hooks the caller passes (``overlays``).
 
 Why these choices (measured on the 2-core CPU machine, Mesa llvmpipe, 1280x720,
@@ -51,6 +52,7 @@ import numpy as np
 from sim.errors import InvalidParameter, RenderError
 from sim.geometry import cells
 from sim.viz.colours import robot_colors
+from sim.viz.marks import draw_crosses, failed, live_cell_triangles, robot_rgba
 from sim.viz.posing import RobotPoser
 from sim.viz.raster import RasterOverlays, floor_mask, region_outlines
 from sim.viz.shapes import cell_triangles, ring_mesh, simplify_indices
@@ -248,6 +250,8 @@ class FrameRenderer:
         if self.positions.ndim != 3 or self.positions.shape[2] != 2 or len(self.positions) == 0:
             raise RenderError(f"recording.positions must have shape (T, n, 2), got {self.positions.shape}")
         self.n = self.positions.shape[1]
+        alive = getattr(recording, "alive", None)  # None: no robot events (or a recording-like object)
+        self.alive = None if alive is None else np.asarray(alive, dtype=bool)  # marks: sim.viz.marks
         self.radii = np.asarray(recording.radii, dtype=float).reshape(-1)
         if len(self.radii) != self.n:
             raise RenderError(f"{self.n} robots in positions but {len(self.radii)} radii")
@@ -257,8 +261,8 @@ class FrameRenderer:
         self.pixel = self._extent / self.size[1]
         self._line_w = self.style.line_px * self.pixel
         self.tolerance = self.style.tolerance_px * self.pixel
-        want_raster = self.style.overlay == "raster" or (
-            self.style.overlay == "auto" and self.n >= RASTER_MIN_ROBOTS
+        want_raster = self.alive is None and (  # the event marks are scene geoms
+            self.style.overlay == "raster" or (self.style.overlay == "auto" and self.n >= RASTER_MIN_ROBOTS)
         )
         self._compile(model_xml, rings=not want_raster)
         self.light_gain = _light_gain(self.model)
@@ -284,6 +288,7 @@ class FrameRenderer:
                 (self.style.cells, self._draw_cells),
                 (self.style.sensing, self._draw_sensing),
                 (self.style.trails, self._draw_trails),
+                (self.alive is not None, self._draw_failed),
             )
         )
         self.overlays: list[Overlay] = [hook for on, hook in built_in if on] + list(overlays)
@@ -477,6 +482,8 @@ class FrameRenderer:
             env, x = self.recording.env, self.positions[k]
             if self.raster:
                 tris = region_outlines([c.region for c in self.cells_fn(env, x, self.radii)], self.tolerance)
+            elif self.alive is not None:
+                tris = live_cell_triangles(self.cells_fn, env, x, self.radii, self.alive[k], self.tolerance)
             else:
                 tris = cell_triangles(self.cells_fn, env, x, self.radii, self.tolerance)
             self.add_cells(k, tris)
@@ -540,6 +547,8 @@ class FrameRenderer:
         dropped = 0
         xy = self.positions[k]
         for i, mid, rot, offset in self._rings:
+            if self.alive is not None and not self.alive[k, i]:
+                continue
             if g >= cap:
                 dropped += 1
                 continue
@@ -592,6 +601,14 @@ class FrameRenderer:
         scn.ngeom = g
         self.dropped_geoms += dropped
 
+    def _draw_failed(self, scn, k: int) -> None:
+        """Overlay: a grey cross on every failed robot (:mod:`sim.viz.marks`)."""
+        pts = self.positions[k, failed(self.alive, k)]
+        arm = 2.0 * self.style.robot_px * self.pixel
+        self.dropped_geoms += draw_crosses(
+            self._mj, scn, self._consts[2], pts, arm, 2 * self._line_w, 4 * self._z, self.light_gain
+        )
+
     def prepare(self, k: int):
         """Geometry for recording index ``k`` that does not need GL (the cell triangles)."""
         return self.cell_triangles(k) if self.style.cells else None
@@ -611,6 +628,10 @@ class FrameRenderer:
             self.last_geoms = 0
             return self._raster.paint(self._background.copy(), k, self._frame_cells)
         self.poser.set(self.data, self.positions[k])
+        if self.alive is not None:  # failed robots grey, waiting ones hidden
+            rgba = robot_rgba(self.overlay_colors, self.light_gain, self.alive, k)
+            for i in range(self.n):
+                self.model.geom_rgba[self.poser.geoms_of(i)] = rgba[i]
         mj.mj_forward(self.model, self.data)
         self.renderer.update_scene(self.data, camera=CAMERA_NAME, scene_option=self._option)
         scn = self.renderer.scene

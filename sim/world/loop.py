@@ -47,13 +47,14 @@ import numpy as np
 import shapely
 
 from controllers.base import local_views
+from controllers.events import FAIL, RobotEvent, Schedule
 from sim.errors import InvalidInput, InvalidParameter, InvalidRobots, WorldError
 from sim.geometry import Density, Environment, cells, coverage, effective_radii, max_coverage
 from sim.geometry.visibility import visibilities, visibility
 from sim.io import atomic_write_text
 from sim.world.mjcf import DEFAULT_OPTIONS, MJCFOptions, build, check_robots, resolved
 from sim.world.raycast import RaySensor
-from sim.world.recording import Recording
+from sim.world.recording import FiredEvent, Recording
 
 __all__ = [
     "HOLD_SLACK",
@@ -251,6 +252,13 @@ class World:
         ``controller(view) -> u`` (2,), a pure function of one robot's
         :class:`controllers.base.LocalView`.
     config : WorldConfig
+    events : Schedule or sequence of RobotEvent
+        Failures and arrivals (:mod:`controllers.events`): a joining robot is
+        appended after the ``n`` given ones (its id is ``n + k`` for the k-th
+        join) and sits, out of play, at its join position until it joins.  A
+        robot out of play does not move, sense or broadcast, is in no local
+        view, and its disc is not in H; the others' views are built from the
+        robots in play only (so R_max is theirs).
 
     Raises
     ------
@@ -272,7 +280,14 @@ class World:
     """
 
     def __init__(
-        self, env: Environment, positions, radii, controller, *, config: WorldConfig = DEFAULT_CONFIG
+        self,
+        env: Environment,
+        positions,
+        radii,
+        controller,
+        *,
+        config: WorldConfig = DEFAULT_CONFIG,
+        events: Schedule | tuple[RobotEvent, ...] = (),
     ):
         import mujoco  # lazy: importing sim.world (scenario checks, sim.viz) must not load MuJoCo
 
@@ -281,9 +296,13 @@ class World:
         if not callable(controller):
             raise InvalidParameter(f"controller {controller!r} is not callable")
         options = dataclasses.replace(config.mjcf, timestep=config.sim_dt)
-        x, r = check_robots(env, positions, radii, options)
+        schedule = (
+            events if isinstance(events, Schedule) else Schedule(len(np.reshape(positions, (-1, 2))), events)
+        )
+        x, r = check_robots(env, *schedule.with_joins(positions, radii), options)
         if len(x) == 0:
             raise InvalidRobots("a world needs at least one robot")
+        self.schedule = schedule
         self.env = env
         self.radii = r
         self.controller = controller
@@ -321,6 +340,8 @@ class World:
         mujoco.mj_forward(self.model, self.data)
         self.steps = 0
         self._first_warning = {}
+        self.alive = self.schedule.initial_alive()
+        self._fired: list[FiredEvent] = []
 
     @property
     def time(self) -> float:
@@ -356,27 +377,66 @@ class World:
 
     # -- one control step -----------------------------------------------------------------------------
 
-    def sense(self, positions=None) -> list:
-        """Every robot's visibility polygon, as the configured sensing gives it."""
+    def sense(self, positions=None, robots=None) -> list:
+        """The visibility polygons of ``robots`` (indices; ``None``: every robot), as the configured
+        sensing gives them."""
         x = self.positions if positions is None else positions
+        ids = range(self.n) if robots is None else robots
         if self._sensor is None:
-            return self._analytic_visibility(x)
+            return self._analytic_visibility(x, ids)
         import mujoco  # lazy: importing sim.world (scenario checks, sim.viz) must not load MuJoCo
 
         # site positions must follow the joints before the rays start from them
         mujoco.mj_kinematics(self.model, self.data)
         k = self.config.rays
-        return [self._sensor.visibility(self.data, i, k, float(self._phase[i])) for i in range(self.n)]
+        return [self._sensor.visibility(self.data, i, k, float(self._phase[i])) for i in ids]
 
-    def _analytic_visibility(self, x) -> list:
-        """Analytic VPs at x; a record and the next step see the same positions, so keep the last."""
+    def _analytic_visibility(self, x, ids=None) -> list:
+        """Analytic VPs at x of robots ``ids`` (default all); a record and the next step see the same
+        positions, so keep those of the last positions."""
         cached = self._vis_cache
-        if cached is not None and np.array_equal(cached[0], x):
-            return cached[1]
-        # each robot's polygon need only be exact in its own sensing disc (range-limited in big maps)
-        vis = visibilities(self.env, x, effective_radii(self.env, self.radii))
-        self._vis_cache = (np.array(x, copy=True), vis)
-        return vis
+        if cached is None or not np.array_equal(cached[0], x):
+            cached = self._vis_cache = (np.array(x, copy=True), {})
+        vis = cached[1]
+        want = range(len(x)) if ids is None else ids
+        missing = [i for i in want if i not in vis]
+        if missing:
+            # each robot's polygon need only be exact in its own sensing disc (range-limited in big maps)
+            r = effective_radii(self.env, self.radii[missing])
+            vis.update(zip(missing, visibilities(self.env, x[missing], r), strict=True))
+        return [vis[i] for i in want]
+
+    @property
+    def fired(self) -> tuple[FiredEvent, ...]:
+        """The robot events fired since the last :meth:`reset`, in order."""
+        return tuple(self._fired)
+
+    @property
+    def in_play(self) -> np.ndarray | None:
+        """Indices of the robots in play, or ``None`` when every robot is (no event has changed that)."""
+        return None if self.alive.all() else np.flatnonzero(self.alive)
+
+    def fire_due(self) -> None:
+        """Fire the scheduled events due at the current control step (see :mod:`controllers.events`),
+        noting H just before and just after each; a failed robot stops at once."""
+        due = self.schedule.due(self.steps, self.config.ctrl_dt, len(self._fired))
+        for k in due:
+            e = self.schedule.events[k]
+            x = self.positions
+            before = self._coverage_in_play(x)
+            self.alive[e.robot] = e.kind != FAIL
+            if e.kind == FAIL:
+                self.data.qvel[self._vadr[e.robot]] = 0.0
+                self.data.ctrl[self._act[e.robot]] = 0.0
+            after = self._coverage_in_play(x)
+            self._fired.append(FiredEvent(e.time, e.robot, e.kind, self.time, before, after))
+
+    def _coverage_in_play(self, x) -> float:
+        live = np.flatnonzero(self.alive)
+        if not len(live):
+            return 0.0
+        vis = self._analytic_visibility(x, live)
+        return float(coverage(self.env, x[live], self.radii[live], self.config.density, vis))
 
     def _check_inside(self, x):
         # one vectorised test for all robots: the loop runs every control step
@@ -398,20 +458,13 @@ class World:
         import mujoco  # lazy: importing sim.world (scenario checks, sim.viz) must not load MuJoCo
 
         t0 = time.perf_counter()
+        self.fire_due()
         x = self.positions
         self._check_inside(x)
-        vis = self.sense(x)
+        live = self.in_play
+        vis = self.sense(x, live)
         t1 = time.perf_counter()
-        u = np.empty((self.n, 2))
-        views = local_views(self.env, x, self.radii, self.config.density, vis, period=self.config.ctrl_dt)
-        for i, view in enumerate(views):
-            ui = np.asarray(self.controller(view), dtype=float)
-            if ui.shape != (2,) or not np.isfinite(ui).all():
-                raise WorldError(
-                    f"robot {i}: controller {self.controller!r} returned {ui.tolist()!r} at "
-                    f"t = {self.time:.6g} s, not a finite velocity (u_x, u_y)"
-                )
-            u[i] = ui
+        u = self._controls(x, vis, live)
         t2 = time.perf_counter()
         self.data.ctrl[self._act] = u
         before = [w.number for w in self.data.warning]
@@ -432,6 +485,37 @@ class World:
         tm.steps += 1
         tm.per_step.append((t1 - t0, t2 - t1, t3 - t2))
         return self.positions
+
+    def _controls(self, x, vis, live) -> np.ndarray:
+        """u_i of every robot: the law on the views of the robots in play (``live``; ``None``: all), 0 for
+        the rest.  A view holds the robots' own ids (``index``, ``neighbour_ids``)."""
+        period = self.config.ctrl_dt
+        if live is None:
+            u, ids = np.empty((self.n, 2)), range(self.n)
+            views = local_views(self.env, x, self.radii, self.config.density, vis, period=period)
+        else:
+            u, ids = np.zeros((self.n, 2)), live
+            some = len(live) > 0
+            views = (
+                local_views(self.env, x[live], self.radii[live], self.config.density, vis, period)
+                if some
+                else []
+            )
+            views = [
+                dataclasses.replace(
+                    v, index=int(i), neighbour_ids=tuple(int(live[j]) for j in v.neighbour_ids)
+                )
+                for i, v in zip(live, views, strict=True)
+            ]
+        for i, view in zip(ids, views, strict=True):
+            ui = np.asarray(self.controller(view), dtype=float)
+            if ui.shape != (2,) or not np.isfinite(ui).all():
+                raise WorldError(
+                    f"robot {i}: controller {self.controller!r} returned {ui.tolist()!r} at "
+                    f"t = {self.time:.6g} s, not a finite velocity (u_x, u_y)"
+                )
+            u[i] = ui
+        return u
 
     def _hold_point_robots(self) -> None:
         """Put every robot that a contact let pass ∂A back on ∂A (see :func:`hold_on_boundary`).
@@ -464,10 +548,26 @@ class World:
 
     def _record(self, x):
         # scored with the true, analytic visibility whatever the robots sense
+        live = self.in_play
+        if live is not None:
+            return self._record_in_play(x, live)
         vis = self._analytic_visibility(x)
         h = coverage(self.env, x, self.radii, self.config.density, vis)
         cs = cells(self.env, x, self.radii, vis)
         return h, np.array([c.area for c in cs]), tuple(tuple(int(j) for j in c.neighbours) for c in cs)
+
+    def _record_in_play(self, x, live):
+        """H, |W_i| and D_i^r of the robots in play ``live``; a robot out of play has no cell (area 0)."""
+        areas = np.zeros(self.n)
+        nbs = [()] * self.n
+        if not len(live):
+            return 0.0, areas, tuple(nbs)
+        vis = self._analytic_visibility(x, live)
+        h = coverage(self.env, x[live], self.radii[live], self.config.density, vis)
+        for i, c in zip(live, cells(self.env, x[live], self.radii[live], vis), strict=True):
+            areas[i] = c.area
+            nbs[i] = tuple(int(live[j]) for j in c.neighbours)
+        return h, areas, tuple(nbs)
 
     def run(self, duration: float, progress=None) -> Recording:
         """Run for ``duration`` simulated seconds from the current state; return the recording.
@@ -479,9 +579,12 @@ class World:
             raise InvalidParameter(f"duration must be a non-negative number of seconds, got {duration!r}")
         total = round(duration / self.config.ctrl_dt)
         start = time.perf_counter()
-        times, pos, cov, areas, nbs = [], [], [], [], []
+        times, pos, cov, areas, nbs, alive = [], [], [], [], [], []
+        first_event = len(self._fired)
 
         def record():
+            self.fire_due()
+            alive.append(self.alive.copy())
             x = self.positions
             self._check_inside(x)
             h, a, nb = self._record(x)
@@ -498,7 +601,10 @@ class World:
                 record()
             if progress is not None:
                 progress(s, total)
+        events = self.schedule.events
         return Recording(
+            alive=np.array(alive).reshape(-1, self.n) if events else None,
+            events=tuple(self._fired[first_event:]),
             env=self.env,
             radii=self.radii.copy(),
             times=np.array(times),
@@ -506,7 +612,7 @@ class World:
             coverage=np.array(cov),
             cell_areas=np.array(areas).reshape(-1, self.n),
             neighbours=tuple(nbs),
-            max_coverage=float(max_coverage(self.env, self.radii)),
+            max_coverage=float(max_coverage(self.env, self.radii[self.alive])),
             warnings=self.warnings,
             controller=repr(self.controller),
             wall_seconds=time.perf_counter() - start,
