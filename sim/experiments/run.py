@@ -35,7 +35,7 @@ from sim.errors import InvalidInput, RunFailure, ScenarioError, UsageError
 from sim.experiments.scenario import Scenario, parse_scenario, to_toml
 from sim.geometry import cells, max_coverage, unlimited_radius
 from sim.io import Progress, atomic_write_text, graceful_stop, held_signals, stop_requested, write_json
-from sim.world import Recording, World, WorldConfig, control_steps
+from sim.world import FiredEvent, Recording, World, WorldConfig, control_steps
 
 __all__ = [
     "ENGINES",
@@ -117,6 +117,7 @@ def build_world(scenario: Scenario, *, record_every: int = 1) -> World:
             sensing_radii(scenario),
             scenario.controller.make(env),
             config=config,
+            events=scenario.schedule,
         )
     except ValueError as exc:
         raise ScenarioError(f"{scenario.source or scenario.name}: {exc}") from None
@@ -149,14 +150,37 @@ def headless_recording(scenario: Scenario, engine: str = "world", record_every: 
     density = scenario.density.make(env)
     steps = control_steps(run.duration, run.ctrl_dt)
     t0 = time.perf_counter()
-    ro = rollout(env, x0, r, scenario.controller.make(env), steps=steps, dt=run.ctrl_dt, density=density)
+    schedule = scenario.schedule
+    ro = rollout(
+        env,
+        x0,
+        r,
+        scenario.controller.make(env),
+        steps=steps,
+        dt=run.ctrl_dt,
+        density=density,
+        events=schedule,
+    )
+    _, r = schedule.with_joins(x0, r)
     keep = sorted(set(range(0, steps + 1, record_every)) | {steps})
     areas, nbs = [], []
     for k in keep:
-        cs = cells(env, ro.positions[k], r)
-        areas.append([c.area for c in cs])
-        nbs.append(tuple(tuple(int(j) for j in c.neighbours) for c in cs))
+        live = np.arange(len(r)) if ro.alive is None else np.flatnonzero(ro.alive[k])
+        a, nb = np.zeros(len(r)), [()] * len(r)
+        if len(live):
+            for i, c in zip(live, cells(env, ro.positions[k][live], r[live]), strict=True):
+                a[i] = c.area
+                nb[i] = tuple(int(live[j]) for j in c.neighbours)
+        areas.append(a)
+        nbs.append(tuple(nb))
+    fired = [schedule.events[k] for k, *_ in ro.fired]
     return Recording(
+        alive=None if ro.alive is None else ro.alive[keep],
+        events=tuple(
+            FiredEvent(e.time, e.robot, e.kind, step * run.ctrl_dt, before, after)
+            for e, (_, step, before, after) in zip(fired, ro.fired, strict=True)
+        ),
+        max_coverage=float(max_coverage(env, r if ro.alive is None else r[ro.alive[-1]])),
         env=env,
         radii=np.asarray(r, dtype=float),
         times=np.asarray(keep, dtype=float) * run.ctrl_dt,
@@ -164,7 +188,6 @@ def headless_recording(scenario: Scenario, engine: str = "world", record_every: 
         coverage=ro.coverage[keep],
         cell_areas=np.asarray(areas, dtype=float).reshape(len(keep), len(r)),
         neighbours=tuple(nbs),
-        max_coverage=float(max_coverage(env, r)),
         controller=repr(scenario.controller.make(env)),
         wall_seconds=time.perf_counter() - t0,
         sensing="analytic",
@@ -270,6 +293,9 @@ def join_recordings(parts: Sequence[Recording]) -> Recording | None:
         coverage=np.concatenate([first.coverage] + [p.coverage[1:] for p in rest]),
         cell_areas=np.concatenate([first.cell_areas] + [p.cell_areas[1:] for p in rest]),
         neighbours=tuple(first.neighbours) + tuple(nb for p in rest for nb in p.neighbours[1:]),
+        alive=None if first.alive is None else np.concatenate([first.alive] + [p.alive[1:] for p in rest]),
+        events=tuple(e for p in parts for e in p.events),
+        max_coverage=parts[-1].max_coverage,
         warnings=parts[-1].warnings,
         wall_seconds=float(sum(p.wall_seconds for p in parts)),
     )
@@ -291,7 +317,9 @@ def metrics_of(
     duration rounded up to whole control periods, :func:`sim.world.control_steps`),
     ``simulated_seconds`` (what the recording holds), ``interrupted``,
     ``failed`` and ``failure`` (``{"error": message, "time": seconds}`` of a run
-    that stopped at a fault, else ``null``) and ``timing`` (seconds per phase).
+    that stopped at a fault, else ``null``), ``timing`` (seconds per phase) and ``events``
+    (every robot failure and arrival that fired: its time, robot, kind, the time it fired at, and H
+    just before and just after it).
     ``max_coverage`` is the uniform-density bound C_max of Section 4, also for a
     non-uniform density (``density`` names it).
 
@@ -316,7 +344,7 @@ def metrics_of(
         "ctrl_dt": scenario.run.ctrl_dt,
         "sensing": scenario.run.sensing,
         "rays": scenario.run.rays if scenario.run.sensing == "rays" else 0,
-        "world": scenario.world.resolved(scenario.env, scenario.robots.positions_array, scenario.run.sim_dt),
+        "world": scenario.world.resolved(scenario.env, _all_positions(scenario), scenario.run.sim_dt),
         "units": getattr(scenario.env, "units", None),
         "duration": scenario.run.duration,
         "control_steps": control_steps(scenario.run.duration, scenario.run.ctrl_dt),
@@ -334,7 +362,14 @@ def metrics_of(
         "wall_seconds": float(recording.wall_seconds),
         "warnings": [str(w) for w in (recording.warnings or ())],
         "timing": timing or {},
+        "events": [e.to_json() for e in recording.events],
     }
+
+
+def _all_positions(scenario: Scenario) -> np.ndarray:
+    """The starts and the join positions: every position the world's bodies start at."""
+    joins = [e.position for e in scenario.schedule.joins]
+    return np.concatenate([scenario.robots.positions_array, np.reshape(joins, (-1, 2))])
 
 
 @dataclass(frozen=True)

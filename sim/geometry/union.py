@@ -25,10 +25,12 @@ frontier pieces; ``controllers.visibility_power`` uses them.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 
 from sim.errors import InvalidRobots
 from sim.geometry.constants import LENGTH_TOL
@@ -42,7 +44,8 @@ from sim.geometry.densities import (
 )
 from sim.geometry.environment import Environment
 from sim.geometry.kernels import exposed_one, uniform_union_area
-from sim.geometry.visibility import Visibility, visibility
+from sim.geometry.neighbours import overlap_lists
+from sim.geometry.visibility import Visibility, visibilities, visibility
 
 __all__ = [
     "Density",
@@ -57,6 +60,7 @@ __all__ = [
     "max_coverage",
     "overlap_lists",
     "pack",
+    "robot_visibilities",
     "robot_visibility",
     "unlimited_radius",
     "validate_robots",
@@ -104,18 +108,17 @@ class Packed:
 def pack(visibilities, radii) -> Packed:
     """Pack visibility polygons and radii (already effective: no inf) for the kernels."""
     vis = list(visibilities)
-    pts = np.array([v.point for v in vis], float).reshape(-1, 2)
-    cx = np.ascontiguousarray(pts[:, 0])
-    cy = np.ascontiguousarray(pts[:, 1])
     cr = np.asarray(radii, float).reshape(-1)
-    vstart = np.zeros(len(vis) + 1, np.int64)
-    vstart[1:] = np.cumsum([len(v.vertices) for v in vis])
-    if vis:
-        V = np.ascontiguousarray(np.concatenate([v.vertices for v in vis]), float)
-        L = np.ascontiguousarray(np.concatenate([v.labels for v in vis]), np.int64)
-    else:
-        V, L = np.empty((0, 2)), np.empty(0, np.int64)
-    return Packed(cx, cy, cr, V, L, vstart)
+    if not vis:
+        none = np.empty(0)
+        return Packed(none, none, cr, np.empty((0, 2)), np.empty(0, np.int64), np.zeros(1, np.int64))
+    # this runs once per robot and step in the laws: few numpy calls, each on a short list
+    pts = np.concatenate([v.point for v in vis]).astype(float, copy=False)
+    starts = [0]
+    starts.extend(itertools.accumulate(len(v.vertices) for v in vis))
+    V = np.concatenate([v.vertices for v in vis]).astype(float, copy=False)
+    L = np.concatenate([v.labels for v in vis]).astype(np.int64, copy=False)
+    return Packed(pts[0::2].copy(), pts[1::2].copy(), cr, V, L, np.array(starts, np.int64))
 
 
 def exposed_boundary(packed: Packed, i: int, neighbours, scale: float = 1.0) -> Exposed:
@@ -195,13 +198,16 @@ def validate_robots(env: Environment, positions, radii) -> tuple[np.ndarray, np.
         raise InvalidRobots(f"positions must have shape (n, 2), got {x.shape}")
     if len(r) != len(x):
         raise InvalidRobots(f"{len(x)} positions but {len(r)} radii")
-    for i, (p, ri) in enumerate(zip(x, r, strict=True)):
-        if not np.isfinite(p).all():
+    finite = np.isfinite(x).all(axis=1)
+    inside = np.zeros(len(x), dtype=bool)
+    inside[finite] = shapely.intersects_xy(env.polygon, x[finite, 0], x[finite, 1])
+    for i in np.flatnonzero(~(finite & (r > 0) & inside)):
+        p, ri = x[i], r[i]
+        if not finite[i]:
             raise InvalidRobots(f"robot {i}: position {p.tolist()} is not finite")
         if not (ri > 0):
             raise InvalidRobots(f"robot {i}: sensing radius must be positive, got {ri}")
-        if not env.contains(p):
-            raise InvalidRobots(f"robot {i}: position {p.tolist()} is outside the environment {env.name!r}")
+        raise InvalidRobots(f"robot {i}: position {p.tolist()} is outside the environment {env.name!r}")
     return x, np.where(r >= unlimited_radius(env), math.inf, r)
 
 
@@ -213,21 +219,24 @@ def robot_visibility(env: Environment, position, i: int) -> Visibility:
         raise InvalidRobots(f"robot {i}: {exc}") from None
 
 
-def overlap_lists(positions, radii):
-    """CSR neighbour lists: j is listed for i when ‖x_i − x_j‖ < r_i + r_j (j ≠ i)."""
-    x = np.asarray(positions, float)
-    d = np.hypot(x[:, None, 0] - x[None, :, 0], x[:, None, 1] - x[None, :, 1])
-    mask = d < radii[:, None] + radii[None, :]
-    np.fill_diagonal(mask, False)
-    ptr = np.zeros(len(x) + 1, np.int64)
-    ptr[1:] = np.cumsum(mask.sum(1))
-    return ptr, np.nonzero(mask)[1].astype(np.int64)
+def robot_visibilities(env: Environment, positions, radii, ids=None) -> list[Visibility]:
+    """Every VP_i, exact within robot i's (effective) radius: range-limited in large environments.
+
+    An error is restated for the first robot it concerns, as :func:`robot_visibility` does;
+    ``ids`` are the robots' labels in messages (default 0, 1, ...).
+    """
+    x = np.asarray(positions, dtype=float)
+    try:
+        return visibilities(env, x, radii)
+    except ValueError:
+        labels = range(len(x)) if ids is None else ids
+        return [robot_visibility(env, p, i) for i, p in zip(labels, x, strict=True)]
 
 
 def _prepare(env, positions, radii, visibilities=None):
     x, r = validate_robots(env, positions, radii)
     r = effective_radii(env, r)
-    vis = visibilities or [robot_visibility(env, p, i) for i, p in enumerate(x)]
+    vis = visibilities or robot_visibilities(env, x, r)
     return x, r, vis, pack(vis, r)
 
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from sim.geometry.constants import FRONTIER, TWO_PI
 
-__all__ = ["in_closed_domain", "sweep"]
+__all__ = ["in_closed_domain", "sweep", "sweep_subset"]
 
 
 @numba.njit(cache=True, inline="always")
@@ -45,8 +45,8 @@ def _edge_point(X, Y, nxt, grp, mem, mstart, e, g):
 
 
 @numba.njit(cache=True, inline="always")
-def _locate(X, Y, nxt, tol):
-    """(the vertex the origin is on or -1, the edge it is on or -1)."""
+def _locate(X, Y, nxt, live, tol):
+    """(the vertex the origin is on or -1, the (live) edge it is on or -1)."""
     m = X.shape[0]
     at_vertex = -1
     on_edge = -1
@@ -60,6 +60,8 @@ def _locate(X, Y, nxt, tol):
             break
     if at_vertex < 0:
         for k in range(m):
+            if not live[k]:
+                continue
             j = nxt[k]
             ex = X[j] - X[k]
             ey = Y[j] - Y[k]
@@ -434,29 +436,51 @@ def sweep(px, py, V, nxt, prv, tol):
     its boundary passing through the point between them; ``first_v`` and
     ``last_v`` then belong to the widest wedge.
     """
+    pts, labels, _verts, first_v, last_v, _trimmed = sweep_subset(
+        px, py, V, nxt, prv, np.ones(V.shape[0], dtype=np.bool_), tol
+    )
+    return pts, labels, first_v, last_v
+
+
+@numba.njit(cache=True)
+def sweep_subset(px, py, V, nxt, prv, live, tol):
+    """The sweep of :func:`sweep` over the edges k with ``live[k]`` only (edge k runs from k to nxt[k]).
+
+    A vertex whose edge is not live still gives a direction, so the dead edges
+    change nothing but the cut of the boundary into sectors.  Returns
+    ``(points, labels, vertex, first_v, last_v, trimmed)``: as :func:`sweep`, plus
+    the input vertex each point is a copy of (-1 for a point computed on an edge)
+    and whether the sweep's starting point was dropped because the wall through
+    it continues on both sides (then the polygon starts at its first corner; at a
+    pinch, whose fans all start at the point itself, it is False).
+    """
     m = V.shape[0]
     X = np.empty(m)
     Y = np.empty(m)
     for k in range(m):
         X[k] = (V[k, 0] - px) + 0.0
         Y[k] = (V[k, 1] - py) + 0.0
-    at_vertex, on_edge = _locate(X, Y, nxt, tol)
+    at_vertex, on_edge = _locate(X, Y, nxt, live, tol)
     if at_vertex >= 0:
         firsts, lasts = _pinch_wedges(X, Y, nxt, prv, at_vertex)
     else:
         firsts = np.array([on_edge])
         lasts = np.array([on_edge])
     if firsts.shape[0] == 1:
-        return _sweep_wedge(px, py, V, X, Y, nxt, prv, at_vertex, on_edge, firsts[0], lasts[0])
+        return _sweep_wedge(px, py, V, X, Y, nxt, prv, live, (at_vertex, on_edge), firsts[0], lasts[0])
     n_w = firsts.shape[0]
     parts = []
     part_labels = []
+    part_verts = []
     best_first, best_last, best_width = -1, -1, -1.0
     total = 0
     for w in range(n_w):
-        pts, labs, f_v, l_v = _sweep_wedge(px, py, V, X, Y, nxt, prv, at_vertex, on_edge, firsts[w], lasts[w])
+        pts, labs, verts, f_v, l_v, _t = _sweep_wedge(
+            px, py, V, X, Y, nxt, prv, live, (at_vertex, on_edge), firsts[w], lasts[w]
+        )
         parts.append(pts)
         part_labels.append(labs)
+        part_verts.append(verts)
         total += pts.shape[0]
         width = _angle(X[l_v] - X[at_vertex], Y[l_v] - Y[at_vertex])
         width -= _angle(X[f_v] - X[at_vertex], Y[f_v] - Y[at_vertex])
@@ -466,29 +490,34 @@ def sweep(px, py, V, nxt, prv, tol):
             best_first, best_last, best_width = f_v, l_v, width
     out = np.empty((total, 2))
     lab_out = np.empty(total, dtype=np.int64)
+    v_out = np.empty(total, dtype=np.int64)
     n = 0
     for w in range(n_w):
         k = parts[w].shape[0]
         out[n : n + k] = parts[w]
         lab_out[n : n + k] = part_labels[w]
+        v_out[n : n + k] = part_verts[w]
         n += k
-    return out, lab_out, best_first, best_last
+    return out, lab_out, v_out, best_first, best_last, False
 
 
 @numba.njit(cache=True)
-def _sweep_wedge(px, py, V, X, Y, nxt, prv, at_vertex, on_edge, e_first, e_last):
+def _sweep_wedge(px, py, V, X, Y, nxt, prv, live, located, e_first, e_last):
     """The sweep about (px, py) over one wedge (from wall e_first to wall e_last; all directions inside A)."""
+    at_vertex, on_edge = located
     excluded, wedge, alpha, width, first_v, last_v = _wedge(
         X, Y, nxt, prv, at_vertex, on_edge, e_first, e_last
     )
+    excluded |= ~live
     rel, order, grp, n_groups = _directions(X, Y, at_vertex, wedge, alpha, width, first_v, last_v)
     mem, mstart, gang = _members(rel, order, grp, n_groups)
     n_sectors = n_groups - 1 if wedge else n_groups
+    none = (np.empty((0, 2)), np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64))
     if n_sectors <= 0:
-        return np.empty((0, 2)), np.empty(0, dtype=np.int64), first_v, last_v
+        return none[0], none[1], none[2], first_v, last_v, False
     sec_edge, found = _sector_edges(X, Y, nxt, prv, excluded, mem, mstart, gang, alpha, n_sectors)
     if not found:
-        return np.empty((0, 2)), np.empty(0, dtype=np.int64), first_v, last_v
+        return none[0], none[1], none[2], first_v, last_v, False
     PX, PY, PV, LB, n_out = _boundary(
         X,
         Y,
@@ -507,6 +536,7 @@ def _sweep_wedge(px, py, V, X, Y, nxt, prv, at_vertex, on_edge, e_first, e_last)
     first = 1 if (n_out > 1 and LB[0] >= 0 and LB[n_out - 1] == LB[0]) else 0
     out = np.empty((n_out - first, 2))
     lab_out = np.empty(n_out - first, dtype=np.int64)
+    v_out = PV[first:n_out].copy()
     for s in range(first, n_out):
         v = PV[s]
         if v >= 0:
@@ -520,7 +550,7 @@ def _sweep_wedge(px, py, V, X, Y, nxt, prv, at_vertex, on_edge, e_first, e_last)
             out[s - first, 0] = PX[s] + px
             out[s - first, 1] = PY[s] + py
         lab_out[s - first] = LB[s]
-    return out, lab_out, first_v, last_v
+    return out, lab_out, v_out, first_v, last_v, first == 1
 
 
 @numba.njit(cache=True)
