@@ -54,7 +54,8 @@ def clip_step(env: Environment, x, step) -> np.ndarray:
     that of its wedge, and it never leaves the pinch into another one.  A robot that starts at a
     pinch leaves it into the wedge its step points into (eqs. 30-31 choose one,
     :func:`controllers.base.project_at_boundary`).  A move past a pinch within
-    one wedge (along two walls in line) goes on.
+    one wedge (along two walls in line) goes on.  A move from a point of ∂A out of A (through
+    the wall it starts on, however thin the obstacle behind it) stays where it is.
 
     Examples
     --------
@@ -77,8 +78,10 @@ def clip_step(env: Environment, x, step) -> np.ndarray:
     edges = np.ascontiguousarray(env.edges)
     pin = pinches(env)
     start, rest = x, step
+    t = _first_wall_hit(x[0], x[1], step[0], step[1], edges)
+    if _leaves_at_start(env, pin.tol, x + 0.5 * min(t, 1.0) * step):
+        return x.copy()
     while True:
-        t = _first_wall_hit(start[0], start[1], rest[0], rest[1], edges)
         if t >= 1.0:
             break
         # a robot already on ∂A that moves along it hits its own wall at t ≈ 0: allowed
@@ -89,6 +92,7 @@ def clip_step(env: Environment, x, step) -> np.ndarray:
         # the walls met at a pinch passed inside one wedge end there: go on from the pinch
         start, rest = pin.points[j], (1.0 - t) * rest
         target = start + rest
+        t = _first_wall_hit(start[0], start[1], rest[0], rest[1], edges)
     if not env.contains(target):
         # Round-off put the end a hair outside A.  Staying put would freeze a robot that
         # presses on a wall for good, so back off along the step first.
@@ -98,6 +102,16 @@ def clip_step(env: Environment, x, step) -> np.ndarray:
                 return _short_of_pinches(env, x, p)
         return x.copy()
     return _short_of_pinches(env, x, target)
+
+
+def _leaves_at_start(env: Environment, tol: float, mid: np.ndarray) -> bool:
+    """Whether a move that meets no wall before ``mid`` (half way to its first hit) left A at once.
+
+    A move from a point of ∂A that heads out of A meets its own wall at t = 0, which the hit test
+    skips (a move along a wall would stop there); then the whole stretch up to the next hit is
+    outside A, and ``mid`` with it, by more than round-off.
+    """
+    return not env.contains(mid) and env.boundary_distance(mid) > tol
 
 
 def _passed_pinch(env: Environment, pin, x: np.ndarray, hit: np.ndarray, d: np.ndarray) -> int:

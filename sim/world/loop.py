@@ -10,11 +10,14 @@ One control step (:meth:`World.step`), every ``ctrl_dt`` seconds:
 4. call the controller on each view, u_i = controller(view_i);
 5. write u_i as the ctrl of robot i's two velocity actuators;
 6. step the physics ``n_substeps = ctrl_dt / sim_dt`` times;
-   after each of them, point robots (``contact = "point"``, the default) that a
-   wall contact let pass ∂A by its penetration depth are put back on ∂A, at the
-   nearest point (:func:`hold_on_boundary`), their motion out of A stopped: the
-   walls are hard for x_i, as A is closed, and a robot is never more than one
-   physics step's travel past ∂A.
+   after each of them, every robot's move in that physics step is checked
+   against the walls along its whole length and clipped there
+   (:mod:`sim.world.walls`, the rule of the kinematic rollout): point robots
+   (``contact = "point"``, the default) that a wall contact let pass ∂A by its
+   penetration depth are put back on ∂A, at the nearest point
+   (:func:`hold_on_boundary`), and a move that would pass through a wall or a
+   pinch at any speed stops at the wall and slides along it; the motion out of
+   A is stopped.  The walls are hard for x_i, as A is closed.
 
 Nothing draws or sleeps.  The controller's velocity is exactly what the law
 gives; the walls keep the robots in A through contacts.  A point robot on ∂A
@@ -37,13 +40,13 @@ range-limited visibility power diagram; plus C_max and every MuJoCo warning
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import shapely
 
 from controllers.base import local_view
 from sim.errors import InvalidInput, InvalidParameter, InvalidRobots, WorldError
@@ -53,6 +56,7 @@ from sim.io import atomic_write_text
 from sim.world.mjcf import DEFAULT_OPTIONS, MJCFOptions, build, check_robots, resolved
 from sim.world.raycast import RaySensor
 from sim.world.recording import Recording
+from sim.world.walls import WallGuard
 
 __all__ = [
     "HOLD_SLACK",
@@ -120,7 +124,7 @@ def _sweepable(env: Environment, point) -> bool:
     """Whether the visibility sweep resolves ``point`` (a point of A on, or next to, ∂A)."""
     try:
         visibility(env, point)
-    except InvalidInput:
+    except (InvalidInput, ZeroDivisionError):  # the sweep divides by zero one ulp from a pinch
         return False
     return True
 
@@ -291,6 +295,9 @@ class World:
         self.n = len(x)
         self.xml = build(env, x, r, options=options)
         self._body_radius = resolved(env, options, x).robot_radius
+        self._guard = WallGuard(
+            env, options.contact, self._body_radius, functools.partial(hold_on_boundary, env)
+        )
         self.model = mujoco.MjModel.from_xml_string(self.xml)
         self.data = mujoco.MjData(self.model)
         m = self.model
@@ -410,11 +417,10 @@ class World:
         t2 = time.perf_counter()
         self.data.ctrl[self._act] = u
         before = [w.number for w in self.data.warning]
-        hold = self.options.contact == "point"
         for _ in range(self.config.n_substeps):
+            start = self.positions
             mujoco.mj_step(self.model, self.data)
-            if hold:
-                self._hold_point_robots()
+            self._hold_walls(start)
         t3 = time.perf_counter()
         for k, w in enumerate(self.data.warning):
             if w.number > before[k]:
@@ -428,27 +434,16 @@ class World:
         tm.per_step.append((t1 - t0, t2 - t1, t3 - t2))
         return self.positions
 
-    def _hold_point_robots(self) -> None:
-        """Put every robot that a contact let pass ∂A back on ∂A (see :func:`hold_on_boundary`).
+    def _hold_walls(self, start: np.ndarray) -> None:
+        """Clip every robot's last physics step at the walls (:class:`sim.world.walls.WallGuard`).
 
-        A robot farther out than the walls reach (margin + thickness) broke through them; it is left
-        where it is, for the next step's check to report.
+        A robot held on a wall keeps its velocity along it and loses the part out of it, as a hard
+        wall would.
         """
-        x = self.positions
-        outside = ~shapely.intersects_xy(self.env.polygon, x[:, 0], x[:, 1])  # one call for all robots
-        if not outside.any():
-            return
-        res = resolved(self.env, self.options)
-        reach = res.margin + res.thickness
-        for i in np.flatnonzero(outside):
-            p = x[i]
-            if np.isfinite(p).all() and self.env.boundary_distance(p) <= reach:
-                q = hold_on_boundary(self.env, p)
-                self.data.qpos[self._qadr[i]] = q
-                # and, as a hard wall would, stop its motion out of A (the tangential part is kept)
-                out = (p - q) / math.hypot(*(p - q))
-                v = self.data.qvel[self._vadr[i]]
-                self.data.qvel[self._vadr[i]] = v - max(0.0, float(v @ out)) * out
+        for i, q, out in self._guard.clip(start, self.positions):
+            self.data.qpos[self._qadr[i]] = q
+            v = self.data.qvel[self._vadr[i]]
+            self.data.qvel[self._vadr[i]] = v - max(0.0, float(v @ out)) * out
 
     @property
     def body_radius(self) -> float:

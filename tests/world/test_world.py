@@ -209,15 +209,6 @@ def test_rays_mode_with_large_K_approaches_analytic_coverage():
     assert gaps[1024] <= gaps[32] + 1e-12, gaps
 
 
-def test_escaping_robot_is_reported_with_its_index():
-    env = environment("square")
-    # 150 m/s crosses a 0.06-thick wall within one 5 ms substep: contacts cannot hold it
-    world = World(env, [(1.0, 1.0), (1.5, 1.0)], [0.5, 0.5], Constant((150.0, 0.0)))
-    with pytest.raises(WorldError, match=r"robot 0 left the environment 'square' at t = "):
-        for _ in range(5):
-            world.step()
-
-
 def test_controller_returning_garbage_is_reported():
     env = environment("square")
     world = World(env, [(1.0, 1.0)], [0.5], lambda view: np.array([math.nan, 0.0]))
