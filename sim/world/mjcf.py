@@ -2,12 +2,10 @@
 
 Wall geometry and its precision
 -------------------------------
-Two facts decide how the walls are built.  MuJoCo stores mesh vertices in
-float32 (about 6e-8 relative to the mesh's own extent, after the compiler
-re-centres each mesh), whereas primitive geoms keep float64 positions, frames
-and sizes.  And a box whose inner face lies on an edge sticks out into A at a
-sharp reflex vertex (interior angle above 270°): its square end face cannot
-follow the spike.  So the walls are two layers, both in geom group 1:
+MuJoCo stores mesh vertices in float32, whereas primitive geoms keep float64
+positions, frames and sizes; and the boxes that stop the robots do not follow
+∂A at its vertices (their ends are cut square).  So the walls are two layers,
+both in geom group 1:
 
 * **Ray faces** (``ray_surface="plane"``, the default): one finite ``plane``
   geom per edge of ∂A, in the static body ``wall_faces``.  Its rectangle is
@@ -21,18 +19,20 @@ follow the spike.  So the walls are two layers, both in geom group 1:
   own because MuJoCo keeps planes out of a body's bounding volume, and
   ``mj_multiRay`` would otherwise skip them whenever a ray misses the bounding
   sphere of the body's other geoms.
-* **Wall pieces**: the band of points whose distance from A lies in
-  [margin, margin + thickness] (mitred offsets of A), cut into convex pieces
-  (a constrained Delaunay triangulation merged greedily into convex polygons,
-  Hertel-Mehlhorn) and extruded with trimesh into inlined meshes.  MuJoCo
-  collides a mesh through its convex hull, so every piece is convex; a
-  concave piece would silently fill rooms.  Robots collide with these pieces.
-  They stay ``margin`` (default 1e-5 · diam(A), over 100 times the float32
-  rounding of a piece no larger than A) behind the faces, so no ray from
-  inside A can reach a piece before it meets a face.
+* **Wall pieces**: one box per edge (:mod:`sim.world.pieces`), the strip
+  behind the edge from ``margin`` out to the wall thickness, its ends
+  extended or shortened so that neighbouring boxes join without a gap at
+  convex and reflex vertices, and thinned where a thin part of the
+  complement would let it reach another part of A.  Robots collide with
+  these boxes.  A box is a primitive (float64 position, frame and size; no
+  mesh, no convex hull), so the build is O(E log E) in the number of edges and
+  a map of any size or offset compiles.  The boxes stay ``margin`` (default
+  1e-5 · diam(A)) behind the faces, so no ray from inside A can reach a box
+  before it meets a face.
 
-``ray_surface="mesh"`` drops the faces and puts the pieces' inner faces on
-∂A (margin 0): the naive float32 walls, kept to measure what the faces buy.
+``ray_surface="mesh"`` drops the faces and puts the boxes' inner faces on
+∂A (margin 0): rays then hit the boxes themselves, which stop short of ∂A at
+reflex vertices, kept to measure what the faces buy.
 ``wall_offset`` moves faces and pieces outward; it exists to show that the
 cross-check catches walls in the wrong place.
 
@@ -60,13 +60,11 @@ from dataclasses import dataclass
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
-import shapely
-import trimesh
 
 from sim.errors import InvalidParameter, InvalidRobots
 from sim.geometry import Environment
-from sim.geometry.arcs import signed_area
 from sim.world.colours import robot_colors
+from sim.world.pieces import Boxes, edge_boxes
 from sim.world.robots import (
     BODY_CLEARANCE,
     BODY_FRACTION,
@@ -357,96 +355,32 @@ def check_robots(env: Environment, positions, radii, options: MJCFOptions = DEFA
 # -- walls ----------------------------------------------------------------------------------------
 
 
-def _offset(env: Environment, distance: float):
-    """A grown by ``distance`` (mitred corners), as a shapely geometry."""
-    if distance == 0:
-        return env.polygon
-    return env.polygon.buffer(distance, join_style="mitre", mitre_limit=8.0)
-
-
-def _convex_merge(triangles, tol):
-    """Merge triangles sharing edges into convex polygons (Hertel-Mehlhorn); returns (k, 2) arrays, ccw."""
-    index = {}
-    coords = []
-
-    def vid(p):
-        key = (float(p[0]), float(p[1]))
-        if key not in index:
-            index[key] = len(coords)
-            coords.append(key)
-        return index[key]
-
-    polys = []
-    for t in triangles:
-        ring = np.asarray(t.exterior.coords)[:-1]
-        if len(ring) != 3:
-            continue
-        if signed_area(ring) < 0:
-            ring = ring[::-1]
-        ids = [vid(p) for p in ring]
-        if len(set(ids)) == 3:
-            polys.append(ids)
-    pts = np.array(coords) if coords else np.empty((0, 2))
-
-    def convex(ids):
-        p = pts[ids]
-        a = np.roll(p, 1, axis=0)
-        b = np.roll(p, -1, axis=0)
-        cross = (p[:, 0] - a[:, 0]) * (b[:, 1] - p[:, 1]) - (p[:, 1] - a[:, 1]) * (b[:, 0] - p[:, 0])
-        scale = np.hypot(*(p - a).T) * np.hypot(*(b - p).T)
-        return bool(np.all(cross >= -tol * scale))
-
-    # One pass over the diagonals (Hertel-Mehlhorn): drop a diagonal when the union of its two
-    # polygons stays convex.  ``owner`` maps each directed edge to the polygon that has it.
-    alive = dict(enumerate(polys))
-    owner = {}
-    for k, ids in alive.items():
-        for j in range(len(ids)):
-            owner[(ids[j], ids[(j + 1) % len(ids)])] = k
-    diagonals = sorted((u, v) for (u, v) in owner if u < v and (v, u) in owner)
-    for u, v in diagonals:
-        p, q = owner.get((u, v)), owner.get((v, u))
-        if p is None or q is None or p == q:
-            continue
-        ip, iq = alive[p], alive[q]
-        jp, jq = ip.index(v), iq.index(u)
-        cand = (ip[jp:] + ip[:jp])[:-1] + (iq[jq:] + iq[:jq])[:-1]
-        if len(set(cand)) != len(cand) or not convex(cand):
-            continue
-        del owner[(u, v)], owner[(v, u)]
-        for j in range(len(iq)):
-            e = (iq[j], iq[(j + 1) % len(iq)])
-            if e in owner:
-                owner[e] = p
-        alive[p] = cand
-        del alive[q]
-    return [pts[ids] for ids in alive.values()]
+def _boxes(env: Environment, options: MJCFOptions) -> tuple[np.ndarray, Boxes]:
+    """The map's centre and the wall boxes in coordinates centred on it (so that far-offset maps keep
+    the precision of their size)."""
+    res = resolved(env, options)
+    xmin, ymin, xmax, ymax = env.bounds
+    centre = np.array([0.5 * (xmin + xmax), 0.5 * (ymin + ymax)])
+    rings = [np.asarray(r, dtype=float) - centre for r in env.rings]
+    return centre, edge_boxes(rings, res.margin + res.offset, res.thickness)
 
 
 def wall_pieces(env: Environment, options: MJCFOptions = DEFAULT_OPTIONS) -> list[np.ndarray]:
-    """The convex wall pieces (2-D, ccw), covering the band margin ≤ dist(·, A) ≤ margin + thickness.
+    """The wall pieces (2-D rectangles, ccw), one per edge of ∂A (:mod:`sim.world.pieces`).
 
-    Every piece is convex and the pieces tile the band, except slivers of area
-    below (1e-9 · diam(A))², which are dropped (MuJoCo cannot take the hull of
-    a degenerate mesh).  With the default plane faces the band keeps
-    ``margin`` away from A.
+    Each keeps ``margin`` away from A; together they close every path from A
+    through the walls.
 
     Examples
     --------
     >>> env = Environment([(0, 0), (1, 0), (1, 1), (0, 1)])
     >>> from shapely.geometry import Polygon
     >>> pieces = wall_pieces(env)
-    >>> all(Polygon(p).is_valid for p in pieces), len(pieces) <= 8
-    (True, True)
+    >>> len(pieces), all(Polygon(p).is_valid for p in pieces)
+    (4, True)
     """
-    res = resolved(env, options)
-    inner = _offset(env, res.margin + res.offset)
-    outer = _offset(env, res.margin + res.offset + res.thickness)
-    band = outer.difference(inner)
-    triangles = shapely.constrained_delaunay_triangles(band).geoms
-    diam = env.diameter
-    pieces = _convex_merge(triangles, tol=1e-12)
-    return [p for p in pieces if abs(signed_area(p)) > (1e-9 * diam) ** 2]
+    centre, boxes = _boxes(env, options)
+    return list(boxes.corners() + centre)
 
 
 def _faces(env: Environment, res: _Resolved):
@@ -481,7 +415,7 @@ def build(env: Environment, positions=(), radii=(), *, options: MJCFOptions = DE
     Returns
     -------
     str
-        An MJCF document with inlined meshes; it compiles with
+        An MJCF document (walls are primitives, no assets but materials); it compiles with
         ``mujoco.MjModel.from_xml_string`` and opens in ``python -m mujoco.viewer``.
 
     Examples
@@ -495,7 +429,6 @@ def build(env: Environment, positions=(), radii=(), *, options: MJCFOptions = DE
     """
     x, r = check_robots(env, positions, radii, options)
     res = resolved(env, options, x)
-    pieces = wall_pieces(env, options)
     colours = robot_colors(len(r))
     xmin, ymin, xmax, ymax = env.bounds
     cx, cy = 0.5 * (xmin + xmax), 0.5 * (ymin + ymax)
@@ -525,12 +458,6 @@ def build(env: Environment, positions=(), radii=(), *, options: MJCFOptions = DE
         f'    <material name="wall" rgba="{wall_rgba}" reflectance="0" specular="0.1"/>',
     ]
     height = res.height
-    meshes = []
-    for p, piece in enumerate(pieces):
-        verts, faces = _extrude(piece, height)
-        meshes.append(f"wall{p}")
-        face = " ".join(str(int(i)) for i in faces.ravel())
-        lines.append(f'    <mesh name="wall{p}" vertex="{_v(verts)}" face="{face}"/>')
     lines += ["  </asset>", "  <worldbody>"]
     floor_half = (half_w + res.thickness, half_h + res.thickness)
     lines += [
@@ -541,10 +468,15 @@ def build(env: Environment, positions=(), radii=(), *, options: MJCFOptions = DE
         f'    <geom name="floor" type="plane" pos="{_v((cx, cy, 0))}" size="{_v((*floor_half, diam / 20))}" '
         'material="floor" group="0" contype="0" conaffinity="0"/>',
     ]
-    for name in meshes:
+    centre, boxes = _boxes(env, options)
+    for p in range(len(boxes.centres)):
+        c = boxes.centres[p] + centre
+        u = boxes.directions[p]
+        size = (boxes.half_lengths[p], boxes.half_thicknesses[p], height / 2)
         lines.append(
-            f'    <geom name="{name}" type="mesh" mesh="{name}" material="wall" group="{GROUP_WALLS}" '
-            f'contype="{_WALL_CONTYPE}" conaffinity="{_WALL_CONAFFINITY}" {contact}/>'
+            f'    <geom name="wall{p}" type="box" pos="{_v((c[0], c[1], height / 2))}" '
+            f'xyaxes="{_v((u[0], u[1], 0.0, -u[1], u[0], 0.0))}" size="{_v(size)}" material="wall" '
+            f'group="{GROUP_WALLS}" contype="{_WALL_CONTYPE}" conaffinity="{_WALL_CONAFFINITY}" {contact}/>'
         )
     if options.ray_surface == "plane":
         lines.append('    <body name="wall_faces">')
@@ -581,11 +513,3 @@ def build(env: Environment, positions=(), radii=(), *, options: MJCFOptions = DE
         ]
     lines.append("</mujoco>")
     return "\n".join(lines) + "\n"
-
-
-def _extrude(piece: np.ndarray, height: float):
-    """Vertices and faces of the convex 2-D polygon ``piece`` extruded from z = 0 to ``height`` (trimesh)."""
-    ring = piece if signed_area(piece) > 0 else piece[::-1]
-    fan = np.array([[0, j, j + 1] for j in range(1, len(ring) - 1)])
-    mesh = trimesh.creation.extrude_triangulation(ring, fan, height)
-    return np.asarray(mesh.vertices), np.asarray(mesh.faces)

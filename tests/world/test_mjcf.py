@@ -30,11 +30,6 @@ from tests.support.pinches import PINCHES, pinch_domain, pinch_points
 from tests.support.strategies import environments
 
 
-def _mitred(env, distance):
-    """A grown by ``distance`` with mitred corners, as the wall band is specified."""
-    return env.polygon.buffer(distance, join_style="mitre", mitre_limit=8.0)
-
-
 def _compile(xml):
     model = mujoco.MjModel.from_xml_string(xml)
     data = mujoco.MjData(model)
@@ -51,6 +46,19 @@ def _geoms(model, prefix):
         if name.startswith(prefix) and name[len(prefix) :].isdigit():
             out.append((int(name[len(prefix) :]), g))
     return [g for _, g in sorted(out)]
+
+
+def _free_reach(env, pieces, res):
+    """How far from A the free space that A lies in reaches, in units of margin + thickness: below 1 when
+    the pieces close every path from A through the walls (an oracle independent of how they join)."""
+    union = shapely.union_all(pieces)
+    x0, y0, x1, y1 = env.bounds
+    pad = 5 * (res.margin + res.thickness)
+    free = shapely.box(x0 - pad, y0 - pad, x1 + pad, y1 + pad).difference(union)
+    inside = env.polygon.representative_point()
+    part = next(g for g in getattr(free, "geoms", [free]) if g.intersects(inside))
+    pts = shapely.points(shapely.get_coordinates(part))
+    return float(shapely.distance(pts, env.polygon).max()) / (res.margin + res.thickness)
 
 
 def _check_walls(env, options=DEFAULT_OPTIONS):
@@ -74,26 +82,30 @@ def _check_walls(env, options=DEFAULT_OPTIONS):
         # the normal (local z) points into A: to the left of a → b
         d = (b - a) / np.linalg.norm(b - a)
         assert mat[:, 2] @ np.array([-d[1], d[0], 0.0]) == pytest.approx(1.0, abs=1e-15)
-    # wall pieces: convex (MuJoCo collides a mesh through its hull), outside A by the margin
+    # wall pieces: boxes (float64 primitives), outside A by the margin, at most two per edge
     for g in walls:
-        assert model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH
+        assert model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX
         assert model.geom_group[g] == GROUP_WALLS
     pieces = [Polygon(p) for p in wall_pieces(env, options)]
-    assert len(pieces) == len(walls)
+    assert len(pieces) == len(walls) <= 2 * len(env.edges)
+    # the compiled boxes are the pieces: centres in float64 to a few ulps of the map's extent
+    scale = diam + np.abs(env.vertices).max()
+    for g, p in zip(walls, pieces, strict=True):
+        c = p.centroid
+        assert np.abs(data.geom_xpos[g][:2] - [c.x, c.y]).max() <= 1e-13 * scale
     for p in pieces:
         assert p.is_valid and p.area > 0
-        # convex: hull area equals area up to float rounding of the shoelace sums, which is a few
-        # ulps of (extent)², not of the area (slivers at sharp corners have tiny areas)
-        x0, y0, x1, y1 = p.bounds
-        assert p.convex_hull.area - p.area <= 1e-12 * ((x1 - x0) ** 2 + (y1 - y0) ** 2)
-        # 1e-6 relative slack: GEOS approximates the mitred offset of A to ~1e-7 of the margin
+        # 1e-6 relative slack: the distance of a box corner computed from its centre and half sizes
         assert p.distance(env.polygon) >= res.margin * (1 - 1e-6)
-    # the pieces tile the band margin <= dist(., A) <= margin + thickness (only slivers dropped)
-    band = _mitred(env, res.margin + res.thickness).difference(_mitred(env, res.margin))
+    # the pieces close every path from A through the walls
+    assert _free_reach(env, pieces, res) < 1.0
+    # behind the middle of every edge, just past the margin, there is a wall
     union = shapely.union_all(pieces)
-    assert band.symmetric_difference(union).area <= 1e-9 * band.area
-    # the compiled meshes keep float32 vertices and primitives float64: the premise of the design
-    assert model.mesh_vert.dtype == np.float32 and model.geom_size.dtype == np.float64
+    for a, b in env.edges:
+        d = (b - a) / np.linalg.norm(b - a)
+        q = 0.5 * (a + b) + res.margin * 1.01 * np.array([d[1], -d[0]])
+        assert union.distance(shapely.Point(q)) <= 1e-12 * scale
+    assert model.geom_size.dtype == np.float64
     return model
 
 
@@ -217,12 +229,12 @@ def test_scene_camera_frames_A_and_framebuffer_fits_720p():
 
 
 def test_document_is_standalone(tmp_path):
-    # what `python -m mujoco.viewer --mjcf FILE` does: load the file on its own (meshes are inlined)
+    # what `python -m mujoco.viewer --mjcf FILE` does: load the file on its own (walls are primitives)
     env = environment("holes")
     path = tmp_path / "world.xml"
     path.write_text(build(env, [(0.5, 0.5)], [1.0]))
     model = mujoco.MjModel.from_xml_path(str(path))
-    assert model.nmesh == len(_geoms(model, "wall")) and model.nu == 2
+    assert model.nmesh == 0 and len(_geoms(model, "wall")) >= len(env.edges) and model.nu == 2
 
 
 def test_bad_robots_are_rejected_with_their_index():
@@ -274,16 +286,10 @@ def test_sensor_must_sit_below_the_wall_top():
 
 @pytest.mark.parametrize("name", sorted(PINCHES))
 def test_walls_are_exact_where_rings_touch(name):
-    # holes touching the outer ring or each other at points (floor-plan corners): the same claims,
-    # and the free region left by the pieces is A grown by the margin, nothing more or less
+    # holes touching the outer ring or each other at points (floor-plan corners): the same claims
     env = pinch_domain(name)
     model = _check_walls(env)
     res = resolved(env, DEFAULT_OPTIONS)
-    pieces = shapely.union_all([Polygon(p) for p in wall_pieces(env)])
-    free = _mitred(env, res.margin + res.thickness).difference(pieces)
-    grown = _mitred(env, res.margin)
-    assert free.covers(env.polygon.buffer(-1e-12 * env.diameter))
-    assert free.symmetric_difference(grown).area <= 1e-9 * env.area
     # rays from points at and around each pinch leave A through the face of the edge the exact
     # oracle names, at the same distance (faces are float64: a few ulps of diam(A))
     data = mujoco.MjData(model)

@@ -62,13 +62,15 @@ def test_walls_shifted_by_their_thickness_fail_the_crosscheck(name):
     assert report["worst_error"] >= t
 
 
-def test_float32_meshes_as_ray_surfaces_lose_precision_that_planes_keep():
-    # the measurement behind the choice of plane faces: same rays, naive mesh walls vs exact planes
-    env = environment("L")
+def test_collision_boxes_as_ray_surfaces_miss_what_planes_keep():
+    # the measurement behind the plane faces: same rays, the collision boxes on ∂A vs exact planes.  The
+    # boxes are float64 too, but their square ends stop short of the complement's sharp spikes (the
+    # star's inner vertices), so rays into a spike's tip run on into the pocket there
+    env = environment("star")
     planes = crosscheck(env, points=60, rays=180, seed=4)
-    meshes = crosscheck(env, points=60, rays=180, seed=4, options=MJCFOptions(ray_surface="mesh"))
-    assert planes["worst_error_relative"] < 1e-13
-    assert meshes["worst_error_relative"] > 1e3 * planes["worst_error_relative"] + 1e-12
+    boxes = crosscheck(env, points=60, rays=180, seed=4, options=MJCFOptions(ray_surface="mesh"))
+    assert planes["worst_error_relative"] < 1e-12  # measured 1.9e-13
+    assert boxes["worst_error_relative"] > 1e-3  # measured 0.7: a ray runs deep into a pocket
 
 
 def test_range_limited_rays_count_as_such():

@@ -1,0 +1,166 @@
+"""The wall pieces: one box per edge of ∂A, built in time O(E log E) for E edges.
+
+Each edge e = a → b of ∂A (A on its left, unit direction u, outward normal n) gets the rectangle
+
+    { p : m ≤ (p − a)·n ≤ m + t_e,  −s_a ≤ (p − a)·u ≤ |ab| + s_b },
+
+the strip behind the edge from the margin m out to its thickness t_e, extended (s > 0) or
+shortened (s < 0) at each end by the join with the neighbouring edge.  A box is a MuJoCo
+primitive: its position, frame and size are float64 (no mesh: no float32 vertices, no convex
+hull, no volume check, so a map of any size and any offset compiles).  The joins leave no gap:
+
+* at a **convex** vertex of A (a left turn by φ), both boxes go on past the vertex by
+  (m + t)·min(1, sin φ) on their own side of their edge's line, which lies outside A there;
+  together they cover every point within m + t of the vertex outside the margin;
+* at a **reflex** vertex (a right turn by ψ, the complement's wedge β = π − ψ), both boxes stop
+  short of the vertex by m·tan(ψ/2) when ψ ≤ 90°, so that their inner corners meet on the
+  bisector at distance m from both edges: the two boxes cover the wedge beyond the margin.  For
+  ψ > 90° (a spike of the complement sharper than a right angle) a square end would poke into A;
+  each box stops where its outer corner is m from the other edge's line (a box is thinned so that
+  this takes at most half its edge), and the outer corner of the thicker box lies in the thinner
+  one, closing the wedge; the tip of the spike stays open as a dead-end pocket.
+
+A box may reach across a thin part of the complement into another part of A (a thin obstacle, a
+narrow hole).  Its thickness is then cut to stay ``m`` away from every edge but its own and its
+neighbours' (the candidates come from an STR-tree over the edges): boxes from both sides of a thin
+obstacle meet in the middle.  No box comes closer than m to A.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+
+__all__ = ["Boxes", "edge_boxes"]
+
+_OVERLAP = 1e-6
+"""Times margin + thickness: the least a box goes past a convex or straight vertex."""
+
+_BUFFER_SLACK = 1.01
+"""The clearance test buffers an edge by m · this, so the polygon buffer's chords (inside the true
+disc by 1 − cos(π/64) < 0.13 %) still reach m."""
+
+
+@dataclass(frozen=True)
+class Boxes:
+    """Wall boxes in the plane: centres (k, 2), unit directions (k, 2), half-lengths and half-thicknesses (k,)."""
+
+    centres: np.ndarray
+    directions: np.ndarray
+    half_lengths: np.ndarray
+    half_thicknesses: np.ndarray
+
+    def corners(self) -> np.ndarray:
+        """(k, 4, 2): the rectangles, counter-clockwise."""
+        u = self.directions
+        v = np.stack([-u[:, 1], u[:, 0]], axis=1)
+        hl, ht = self.half_lengths[:, None], self.half_thicknesses[:, None]
+        c = self.centres
+        return np.stack(
+            [c - hl * u - ht * v, c + hl * u - ht * v, c + hl * u + ht * v, c - hl * u + ht * v], 1
+        )
+
+
+def _turns(u_in: np.ndarray, u_out: np.ndarray):
+    """(sin, cos) of the turn from u_in to u_out (sin > 0: a left turn, a convex vertex of A)."""
+    return u_in[:, 0] * u_out[:, 1] - u_in[:, 1] * u_out[:, 0], np.einsum("ij,ij->i", u_in, u_out)
+
+
+def _end_shift(sin_t, cos_t, m: float, t) -> np.ndarray:
+    """How far a box goes past a vertex (< 0: how far it stops short), for turns (sin_t, cos_t) there."""
+    # (a hair of overlap at a straight vertex, so that boxes in line share more than a boundary)
+    convex = (m + t) * np.where(cos_t > 0, np.maximum(np.abs(sin_t), _OVERLAP), 1.0)
+    s = -sin_t  # sin ψ of a right turn by ψ
+    with np.errstate(divide="ignore", invalid="ignore"):
+        mild = m * s / (1.0 + cos_t)  # m tan(ψ/2)
+        sharp = (m - (m + t) * cos_t) / s  # outer corner at m from the other edge's line
+    reflex = np.where(cos_t >= 0, mild, sharp)
+    return np.where(sin_t >= 0, convex, -reflex)
+
+
+def _vertex_cap(sin_t, cos_t, m: float, half: np.ndarray) -> np.ndarray:
+    """At each sharp reflex vertex, the largest common thickness of the two boxes that meet there for
+    which each stops short of it by at most ``half`` (half the shorter edge) and the outer corner of
+    each lies within ``half`` of it along the other edge, inside the other box: the two then overlap
+    and close the wedge.  ``inf`` at every other vertex."""
+    c, s = -cos_t, -sin_t
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cap = np.minimum((half * s - m * (1.0 + c)) / c - m, half * s - m * (1.0 + c))
+    return np.where((sin_t < 0) & (cos_t < 0), cap, np.inf)
+
+
+def edge_boxes(rings, margin: float, thickness: float) -> Boxes:
+    """The boxes of every edge of ``rings`` (each ring with A on its left); see the module notes.
+
+    Coordinates are those of ``rings`` (centre them on the map for precision).  A box that its
+    joins or its clearance leave no length or thickness is left out.
+
+    Examples
+    --------
+    >>> sq = np.array([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)])
+    >>> b = edge_boxes([sq], 0.0, 0.1)
+    >>> b.corners()[0].round(12).tolist()  # the floor's, extended by 0.1 past both corners
+    [[-0.1, -0.1], [1.1, -0.1], [1.1, 0.0], [-0.1, 0.0]]
+    """
+    geo = []
+    for ring in rings:
+        a = np.asarray(ring, dtype=float)
+        d = np.roll(a, -1, axis=0) - a
+        length = np.hypot(d[:, 0], d[:, 1])
+        u = d / length[:, None]
+        n = np.stack([u[:, 1], -u[:, 0]], axis=1)
+        k = np.arange(len(a))
+        geo.append((a, u, n, length, *_turns(np.roll(u, 1, axis=0), u), (k - 1) % len(a), (k + 1) % len(a)))
+    base = np.cumsum([0] + [len(g[0]) for g in geo[:-1]])
+    a, u, n, length, sin0, cos0 = (np.concatenate([g[j] for g in geo]) for j in range(6))
+    prev = np.concatenate([g[6] + o for g, o in zip(geo, base, strict=True)])
+    nxt = np.concatenate([g[7] + o for g, o in zip(geo, base, strict=True)])
+    sin1, cos1 = sin0[nxt], cos0[nxt]  # the turn at the end of edge k is the one at the start of k + 1
+    t_v = _vertex_cap(sin0, cos0, margin, 0.5 * np.minimum(length, length[prev]))  # at the start vertex
+    thin = np.minimum(t_v, t_v[nxt])
+    # each edge's main box at the full thickness, and a thinner one wherever a sharp reflex end
+    # needs it to close its wedge (the main box may then stop well short of that vertex, or vanish)
+    owner = np.concatenate([np.arange(len(a)), np.flatnonzero(thin < thickness)])
+    t = np.where(np.arange(len(owner)) < len(a), float(thickness), thin[owner])
+    lo = -_end_shift(sin0[owner], cos0[owner], margin, np.maximum(t, 0.0))
+    hi = length[owner] + _end_shift(sin1[owner], cos1[owner], margin, np.maximum(t, 0.0))
+    # a box thinned below the thickness of its joins keeps them (a thinner box with the same ends
+    # lies inside the thicker one, so it is as clear of A and joins as well)
+    t = _clear_of_others(a, nxt, prev, owner, lo, hi, u[owner], n[owner], margin, t)
+    # a box must lie behind its own edge: one shortened past the far end of its edge (and extended
+    # beyond it) would float free of ∂A, where the clearance test cannot see it
+    keep = (t > 1e-9 * thickness) & (hi - lo > 0) & (lo < length[owner]) & (hi > 0)
+    e, lo, hi, t = owner[keep], lo[keep], hi[keep], t[keep]
+    centres = a[e] + (0.5 * (lo + hi))[:, None] * u[e] + (margin + 0.5 * t)[:, None] * n[e]
+    return Boxes(centres, u[e], 0.5 * (hi - lo), 0.5 * t)
+
+
+def _clear_of_others(a, nxt, prev, owner, lo, hi, u, n, margin, t):
+    """Thicknesses cut so that no box comes within ``margin`` of an edge but its own and its neighbours'."""
+    tt = np.maximum(t, 0.0)
+    ao = a[owner]
+    boxes = Boxes(
+        ao + (0.5 * (lo + hi))[:, None] * u + (margin + 0.5 * tt)[:, None] * n, u, 0.5 * (hi - lo), 0.5 * tt
+    )
+    polys = shapely.polygons(boxes.corners())
+    edges = shapely.linestrings(np.stack([a, a[nxt]], axis=1))
+    tree = shapely.STRtree(edges)
+    if margin > 0:
+        pk, ej = tree.query(polys, predicate="dwithin", distance=margin * (1 - 1e-9))
+    else:
+        pk, ej = tree.query(polys, predicate="intersects")
+    k = owner[pk]
+    mine = (ej == k) | (ej == prev[k]) | (ej == nxt[k])
+    pk, ej = pk[~mine], ej[~mine]
+    if not len(pk):
+        return t
+    zone = shapely.buffer(edges[ej], margin * _BUFFER_SLACK, quad_segs=16) if margin > 0 else edges[ej]
+    hit = shapely.intersection(polys[pk], zone)
+    t = t.copy()
+    for j, h in zip(pk, hit, strict=True):
+        if not h.is_empty:
+            pts = shapely.get_coordinates(h)
+            t[j] = min(t[j], float(((pts - ao[j]) @ n[j]).min()) - margin)
+    return t
