@@ -362,7 +362,8 @@ def _boxes(env: Environment, options: MJCFOptions) -> tuple[np.ndarray, Boxes]:
     xmin, ymin, xmax, ymax = env.bounds
     centre = np.array([0.5 * (xmin + xmax), 0.5 * (ymin + ymax)])
     rings = [np.asarray(r, dtype=float) - centre for r in env.rings]
-    return centre, edge_boxes(rings, res.margin + res.offset, res.thickness)
+    # the open tip of a sharp spike of the complement stays below half the body radius: no body enters it
+    return centre, edge_boxes(rings, res.margin + res.offset, res.thickness, 0.5 * res.robot_radius)
 
 
 def wall_pieces(env: Environment, options: MJCFOptions = DEFAULT_OPTIONS) -> list[np.ndarray]:

@@ -11,14 +11,17 @@ hull, no volume check, so a map of any size and any offset compiles).  The joins
 
 * at a **convex** vertex of A (a left turn by φ), both boxes go on past the vertex by
   (m + t)·min(1, sin φ) on their own side of their edge's line, which lies outside A there;
-  together they cover every point within m + t of the vertex outside the margin;
+  together they cover every point within m + t of the vertex outside the margin; past a turn
+  above 90° each also reaches the point m·tan(φ/2) past the vertex where the two inner faces
+  meet, and t beyond it, so that thin boxes overlap there too;
 * at a **reflex** vertex (a right turn by ψ, the complement's wedge β = π − ψ), both boxes stop
   short of the vertex by m·tan(ψ/2) when ψ ≤ 90°, so that their inner corners meet on the
   bisector at distance m from both edges: the two boxes cover the wedge beyond the margin.  For
   ψ > 90° (a spike of the complement sharper than a right angle) a square end would poke into A;
-  each box stops where its outer corner is m from the other edge's line (a box is thinned so that
-  this takes at most half its edge), and the outer corner of the thicker box lies in the thinner
-  one, closing the wedge; the tip of the spike stays open as a dead-end pocket.
+  each box stops where its outer corner is m from the other edge's line, which is farther for a
+  thicker box.  So the two edges also get a thinner pair of boxes, whose stop is at most
+  ``pocket`` (below the body radius) and half the shorter edge, and whose outer corners lie in each
+  other: they close the wedge that close to its tip, and the thick boxes wall it behind them.
 
 A box may reach across a thin part of the complement into another part of A (a thin obstacle, a
 narrow hole).  Its thickness is then cut to stay ``m`` away from every edge but its own and its
@@ -74,25 +77,33 @@ def _end_shift(sin_t, cos_t, m: float, t) -> np.ndarray:
     convex = (m + t) * np.where(cos_t > 0, np.maximum(np.abs(sin_t), _OVERLAP), 1.0)
     s = -sin_t  # sin ψ of a right turn by ψ
     with np.errstate(divide="ignore", invalid="ignore"):
+        # past a turn φ ≥ 90° the inner faces meet on the bisector m·tan(φ/2) past the vertex: a thin
+        # box goes on past that point by its thickness, so the two overlap there
+        convex = np.where(cos_t > 0, convex, np.maximum(convex, m * sin_t / (1.0 + cos_t) + t))
         mild = m * s / (1.0 + cos_t)  # m tan(ψ/2)
         sharp = (m - (m + t) * cos_t) / s  # outer corner at m from the other edge's line
     reflex = np.where(cos_t >= 0, mild, sharp)
     return np.where(sin_t >= 0, convex, -reflex)
 
 
-def _vertex_cap(sin_t, cos_t, m: float, half: np.ndarray) -> np.ndarray:
+def _vertex_cap(sin_t, cos_t, m: float, half: np.ndarray, pocket: float) -> np.ndarray:
     """At each sharp reflex vertex, the largest common thickness of the two boxes that meet there for
-    which each stops short of it by at most ``half`` (half the shorter edge) and the outer corner of
-    each lies within ``half`` of it along the other edge, inside the other box: the two then overlap
-    and close the wedge.  ``inf`` at every other vertex."""
+    which each stops short of it by at most ``half`` (half the shorter edge) and by at most
+    ``pocket``, and the outer corner of each lies within ``half`` of it along the other edge, inside
+    the other box: the two then overlap and close the wedge that close to its tip.  ``inf`` at every
+    other vertex."""
     c, s = -cos_t, -sin_t
+    short = np.minimum(half, pocket)
     with np.errstate(divide="ignore", invalid="ignore"):
-        cap = np.minimum((half * s - m * (1.0 + c)) / c - m, half * s - m * (1.0 + c))
+        cap = np.minimum((short * s - m * (1.0 + c)) / c - m, half * s - m * (1.0 + c))
     return np.where((sin_t < 0) & (cos_t < 0), cap, np.inf)
 
 
-def edge_boxes(rings, margin: float, thickness: float) -> Boxes:
+def edge_boxes(rings, margin: float, thickness: float, pocket: float = np.inf) -> Boxes:
     """The boxes of every edge of ``rings`` (each ring with A on its left); see the module notes.
+
+    ``pocket`` bounds how far from a sharp reflex vertex the boxes that close its wedge may stop
+    (the depth of the open tip; give it below the robots' body radius, so no body enters it).
 
     Coordinates are those of ``rings`` (centre them on the map for precision).  A box that its
     joins or its clearance leave no length or thickness is left out.
@@ -118,7 +129,7 @@ def edge_boxes(rings, margin: float, thickness: float) -> Boxes:
     prev = np.concatenate([g[6] + o for g, o in zip(geo, base, strict=True)])
     nxt = np.concatenate([g[7] + o for g, o in zip(geo, base, strict=True)])
     sin1, cos1 = sin0[nxt], cos0[nxt]  # the turn at the end of edge k is the one at the start of k + 1
-    t_v = _vertex_cap(sin0, cos0, margin, 0.5 * np.minimum(length, length[prev]))  # at the start vertex
+    t_v = _vertex_cap(sin0, cos0, margin, 0.5 * np.minimum(length, length[prev]), pocket)  # at a_k
     thin = np.minimum(t_v, t_v[nxt])
     # each edge's main box at the full thickness, and a thinner one wherever a sharp reflex end
     # needs it to close its wedge (the main box may then stop well short of that vertex, or vanish)

@@ -152,6 +152,9 @@ def robot_lines(
             body += f'contype="{ROBOT_CONTYPE}" conaffinity="{ROBOT_CONAFFINITY}" {contact}/>'
         lines += [
             f'    <body name="robot{i}" pos="{xml_numbers((p[0], p[1], z_body))}">',
+            # the mass, given; the rotational inertia moves nothing on two slide joints, and one
+            # derived from the radius falls below MuJoCo's floor (1e-15) on a map a micrometre across
+            f'      <inertial pos="0 0 0" mass="{xml_number(mass)}" diaginertia="{xml_numbers((mass,) * 3)}"/>',
             f'      <joint name="robot{i}_x" type="slide" axis="1 0 0" ref="{xml_number(p[0])}"/>',
             f'      <joint name="robot{i}_y" type="slide" axis="0 1 0" ref="{xml_number(p[1])}"/>',
             body,
