@@ -21,6 +21,7 @@ import controllers
 from controllers.base import local_views
 from controllers.visibility_power import VisibilityPowerController
 from sim.errors import InvalidParameter
+from sim.experiments.wallbench import bench_walls
 from sim.geometry.environment import Environment
 from sim.geometry.geodesic import geodesic_cells, geodesic_discs, reflex_graph, union_boundary_arcs
 from sim.geometry.partition import cells
@@ -43,7 +44,7 @@ __all__ = [
     "run_suite",
 ]
 
-SUITES = ("geometry", "control", "world")
+SUITES = ("geometry", "control", "world", "walls")
 """The suites defined here, in the order ``bench all`` runs them."""
 
 
@@ -333,6 +334,8 @@ def run_suite(name: str, repeats: int = 20) -> list[dict]:
         return bench_control(max(3, repeats // 2))
     if name == "world":
         return bench_world()
+    if name == "walls":
+        return bench_walls()
     raise InvalidParameter("bench", "suite", f"must be one of {', '.join(SUITES)}, got {name!r}")
 
 

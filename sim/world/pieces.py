@@ -41,10 +41,6 @@ __all__ = ["Boxes", "edge_boxes"]
 _OVERLAP = 1e-6
 """Times margin + thickness: the least a box goes past a convex or straight vertex."""
 
-_BUFFER_SLACK = 1.01
-"""The clearance test buffers an edge by m · this, so the polygon buffer's chords (inside the true
-disc by 1 − cos(π/64) < 0.13 %) still reach m."""
-
 
 @dataclass(frozen=True)
 class Boxes:
@@ -167,11 +163,22 @@ def _clear_of_others(a, nxt, prev, owner, lo, hi, u, n, margin, t):
     pk, ej = pk[~mine], ej[~mine]
     if not len(pk):
         return t
-    zone = shapely.buffer(edges[ej], margin * _BUFFER_SLACK, quad_segs=16) if margin > 0 else edges[ej]
-    hit = shapely.intersection(polys[pk], zone)
+    # In box j's frame (along u from its edge's start, offset s along n): the part of edge e within
+    # the box's length, widened by the margin on both sides, starts at offset s_min; a box no thicker
+    # than s_min − 2m keeps the margin from it (by at most m more than it must).
+    u_j, n_j, base = u[pk], n[pk], ao[pk]
+    p, q = a[ej] - base, a[nxt[ej]] - base
+    lp, lq = np.einsum("ij,ij->i", p, u_j), np.einsum("ij,ij->i", q, u_j)
+    sp, sq = np.einsum("ij,ij->i", p, n_j), np.einsum("ij,ij->i", q, n_j)
+    lo_j, hi_j = lo[pk] - margin, hi[pk] + margin
+    dl = lq - lp
+    flat = dl == 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ta, tb = (lo_j - lp) / dl, (hi_j - lp) / dl
+    t0 = np.where(flat, 0.0, np.maximum(0.0, np.minimum(ta, tb)))
+    t1 = np.where(flat, 1.0, np.minimum(1.0, np.maximum(ta, tb)))
+    meets = np.where(flat, (lo_j <= lp) & (lp <= hi_j), t0 <= t1)
+    s_min = np.minimum(sp + t0 * (sq - sp), sp + t1 * (sq - sp))
     t = t.copy()
-    for j, h in zip(pk, hit, strict=True):
-        if not h.is_empty:
-            pts = shapely.get_coordinates(h)
-            t[j] = min(t[j], float(((pts - ao[j]) @ n[j]).min()) - margin)
+    np.minimum.at(t, pk[meets], s_min[meets] - 2.0 * margin)
     return t
