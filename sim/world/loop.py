@@ -298,7 +298,13 @@ class World:
         self._guard = WallGuard(
             env, options.contact, self._body_radius, functools.partial(hold_on_boundary, env)
         )
-        self.model = mujoco.MjModel.from_xml_string(self.xml)
+        try:
+            self.model = mujoco.MjModel.from_xml_string(self.xml)
+        except ValueError as e:  # MuJoCo's compiler: a multi-line "Error: ... Element ..." message
+            lines = [ln.strip() for ln in str(e).splitlines() if ln.strip()]
+            raise WorldError(
+                f"MuJoCo cannot compile the world of {env.name!r}: {'; '.join(lines[:2])}"
+            ) from None
         self.data = mujoco.MjData(self.model)
         m = self.model
         # element ids, looked up once

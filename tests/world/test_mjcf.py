@@ -23,7 +23,7 @@ from sim.world.mjcf import (
     resolved,
     wall_pieces,
 )
-from sim.world.raycast import cast
+from sim.world.raycast import cast, crosscheck
 from tests.support import oracle
 from tests.support.catalogue import CASES, environment
 from tests.support.pinches import PINCHES, pinch_domain, pinch_points
@@ -95,8 +95,9 @@ def _check_walls(env, options=DEFAULT_OPTIONS):
         assert np.abs(data.geom_xpos[g][:2] - [c.x, c.y]).max() <= 1e-13 * scale
     for p in pieces:
         assert p.is_valid and p.area > 0
-        # 1e-6 relative slack: the distance of a box corner computed from its centre and half sizes
-        assert p.distance(env.polygon) >= res.margin * (1 - 1e-6)
+        # slack: 1e-6 of the margin for the corners computed from centres and half sizes, and 1e-14 of
+        # the coordinates for the round-off of the map's own position (a map far from the origin)
+        assert p.distance(env.polygon) >= res.margin * (1 - 1e-6) - 1e-14 * np.abs(env.vertices).max()
     # the pieces close every path from A through the walls
     assert _free_reach(env, pieces, res) < 1.0
     # behind the middle of every edge, just past the margin, there is a wall
@@ -303,3 +304,27 @@ def test_walls_are_exact_where_rings_touch(name):
         got = cast(model, data, [p[0], p[1], h], th)
         ok = want > 1e-9 * env.diameter  # rays leaving A at p itself hit no face from inside
         np.testing.assert_allclose(got[ok], want[ok], rtol=0, atol=1e-12 * env.diameter)
+
+
+def _scaled(env, scale, offset):
+    return Environment(env.outer * scale + offset, [h * scale + offset for h in env.holes], name=env.name)
+
+
+SCALED = [(s, 0.0) for s in (1e-6, 1e-3, 1.0, 1e3, 1e6)] + [(s, 1e6) for s in (1.0, 1e3, 1e6)]
+
+
+@pytest.mark.parametrize(("scale", "offset"), SCALED)
+@pytest.mark.parametrize("name", ["holes", "star", "two_rooms"])
+def test_maps_of_any_size_and_offset_compile_with_exact_faces(name, scale, offset):
+    """Wall sizes follow diam(A) and every wall is a float64 primitive, so MuJoCo takes a map a micrometre
+    or a thousand kilometres across, a million units from the origin: the walls keep their claims and
+    rays meet the faces within the cross-check's tolerance (1e-6 of diam(A)).  (A map much smaller
+    than its offset, 1e-3 across at 1e6, is refused by the Environment itself: its area rounds to 0.)"""
+    base = pinch_domain(name) if name in PINCHES else environment(name)
+    env = _scaled(base, scale, offset)
+    _check_walls(env)
+    report = crosscheck(env, points=6, rays=60, seed=1)
+    assert report["passed"], report["worst"]
+    p = np.asarray(env.polygon.representative_point().coords[0])
+    model, _ = _compile(build(env, [p], [env.diameter]))
+    assert model.nbody == 2 + 1  # world, the faces' body, one robot

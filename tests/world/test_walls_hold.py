@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
+from sim.errors import WorldError
 from sim.geometry import Environment
 from sim.world import MJCFOptions, World, WorldConfig
 from sim.world.mjcf import BODY_FRACTION
@@ -159,3 +160,14 @@ def test_near_walls_finds_crossings_and_close_passes():
     starts = np.array([[0.5, 1.0], [0.5, 1.0], [2.0, 1.0], [0.5, 1e-13], [0.5, 0.5]])
     ends = np.array([[0.5, -1.0], [0.5, 0.1], [2.0, -1.0], [0.6, 1e-13], [0.5, 0.5]])
     assert near_walls(starts, ends, E, 1e-12).tolist() == [True, False, False, True, False]
+
+
+def test_a_model_mujoco_refuses_is_one_line_naming_the_element():
+    """A robot too light for MuJoCo's floor on masses (1e-15): one line, MuJoCo's reason and its element."""
+    env = environment("square")
+    cfg = WorldConfig(mjcf=MJCFOptions(robot_mass=1e-300))
+    with pytest.raises(
+        WorldError, match=r"^MuJoCo cannot compile the world of 'square': Error: .*robot0"
+    ) as e:
+        World(env, [(1.0, 1.0)], [0.5], Push((0.0, 0.0)), config=cfg)
+    assert "\n" not in str(e.value)
