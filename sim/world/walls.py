@@ -40,7 +40,8 @@ __all__ = ["BODY_HOLD", "NEAR_TOL", "WallGuard", "near_walls"]
 
 BODY_HOLD = 0.5
 """Fraction of the body radius ρ that the centre of a body robot keeps from ∂A (``contact = "body"``):
-the contacts' soft penetration at the laws' speeds (at most ρ/3 at 0.2 diam(A)/s) stays clear of it."""
+the contacts' soft penetration at the laws' speeds stays clear of it (at 0.2 diam(A)/s, measured: about
+ρ/3 on a straight wall, 0.46 ρ in the tip of a 14° spike)."""
 
 NEAR_TOL = 1e-12
 """Times (diam(A) + the largest |coordinate|): a move that comes this close to an edge is clipped

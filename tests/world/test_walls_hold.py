@@ -134,15 +134,20 @@ def test_a_fast_robot_slides_along_a_thin_bar_instead_of_crossing_it(deg):
     assert speed == pytest.approx(14.0 * math.sin(th), rel=0.01)
 
 
+@pytest.mark.parametrize("contact", ["point", "body"])
 @pytest.mark.parametrize("speed", [10.0, 1000.0])
-def test_a_robot_driven_at_a_pinch_stays_in_its_wedge(speed):
+def test_a_robot_driven_at_a_pinch_stays_in_its_wedge(speed, contact):
     """Along the floor into the pinch where a triangle stands on it at (4, 0): at any speed the robot
-    stops short of the pinch, in the left wedge (x < 4), never passing into the right one."""
+    stops short of the pinch, in the left wedge (x < 4), never passing into the right one; a body keeps
+    half its radius from ∂A, so it never reaches the pinch at all."""
     env = pinch_domain("hole_at_outer_edge")
-    world = World(env, [(1.0, 0.5)], [1.0], Push((speed, -0.2 * speed)))
+    cfg = WorldConfig(mjcf=MJCFOptions(contact=contact))
+    world = World(env, [(1.0, 0.5)], [1.0], Push((speed, -0.2 * speed)), config=cfg)
     for _ in range(10):
         p = world.step()[0]
         assert env.contains(p) and p[0] < 4.0, p.tolist()
+        if contact == "body":
+            assert math.dist(p, (4.0, 0.0)) >= BODY_HOLD * world.body_radius * (1 - 1e-9)
 
 
 def test_a_robot_driven_out_of_A_stays_in_A():
