@@ -437,6 +437,16 @@ class World:
         for k, w in enumerate(self.data.warning):
             if w.number > before[k]:
                 self._first_warning.setdefault(mujoco.mjtWarning(k).name, self.time)
+        bad = int(mujoco.mjtWarning.mjWARN_BADQACC)
+        if self.data.warning[bad].number > before[bad]:
+            # MuJoCo resets the state (time included) when an acceleration passes 1e10: going on would
+            # record a restarted run as if it went on
+            raise WorldError(
+                f"MuJoCo reset the simulation of {self.env.name!r} in the control step from "
+                f"t = {self.steps * self.config.ctrl_dt:.6g} s: an acceleration passed its limit 1e10 "
+                f"(kv · speed / mass = {self.options.kv:.3g} · {float(np.abs(u).max()):.3g} / "
+                f"{self.options.robot_mass:.3g}); lower the speed or kv"
+            )
         self.steps += 1
         tm = self.timing
         tm.sense += t1 - t0

@@ -79,7 +79,7 @@ def _starts(env: Environment, n: int, rng, clearance: float) -> np.ndarray:
 DOMAINS = [
     "bar1",
     "bar1e-6",
-    "bar1e6",
+    "bar1e3",
     "one_hole",
     "holes",
     "comb",
@@ -176,3 +176,12 @@ def test_a_model_mujoco_refuses_is_one_line_naming_the_element():
     ) as e:
         World(env, [(1.0, 1.0)], [0.5], Push((0.0, 0.0)), config=cfg)
     assert "\n" not in str(e.value)
+
+
+def test_a_speed_beyond_mujocos_accelerations_is_an_error_not_a_restart():
+    """100 · diam(A)/s on a map 2.8e6 across asks kv · u / m = 5.6e10 of MuJoCo, past its limit on
+    accelerations (1e10), where MuJoCo silently resets the state to t = 0: the world stops instead."""
+    env = thin_obstacle(1e6)
+    world = World(env, [(0.5e6, 0.5e6)], [1e6], Push((100.0 * env.diameter, 0.0)))
+    with pytest.raises(WorldError, match=r"MuJoCo reset the simulation of .* lower the speed or kv"):
+        world.step()
