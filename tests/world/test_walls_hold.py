@@ -178,9 +178,10 @@ def test_a_model_mujoco_refuses_is_one_line_naming_the_element():
     assert "\n" not in str(e.value)
 
 
-def test_a_speed_beyond_mujocos_accelerations_is_an_error_not_a_restart():
+def test_a_speed_beyond_mujocos_accelerations_is_an_error_not_a_restart(tmp_path, monkeypatch):
     """100 · diam(A)/s on a map 2.8e6 across asks kv · u / m = 5.6e10 of MuJoCo, past its limit on
     accelerations (1e10), where MuJoCo silently resets the state to t = 0: the world stops instead."""
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs the warning to MUJOCO_LOG.TXT in the working directory
     env = thin_obstacle(1e6)
     world = World(env, [(0.5e6, 0.5e6)], [1e6], Push((100.0 * env.diameter, 0.0)))
     with pytest.raises(WorldError, match=r"MuJoCo reset the simulation of .* lower the speed or kv"):
