@@ -16,6 +16,12 @@ mujoco_playground's renderer):
   simplified (Douglas-Peucker) to a fraction of a pixel;
 * then any extra hooks the caller passes (``overlays``).
 
+After the scene, pixel hooks (``pixel_overlays``) draw into the image; the last of them is the
+heads-up display (:mod:`sim.viz.hud`, ``RenderStyle.hud``): a strip under the map with the time,
+H(t) as a number and a live plot, and a scale bar.  The frame's shape follows A: with
+:func:`fitted_size` its aspect is that of A's bounding box (walls and margin included) plus the
+strip, so no side of it is black.
+
 Why these choices (measured on the 2-core CPU machine, Mesa llvmpipe, 1280x720,
 CPU time per frame): clearing and reading the pixels back cost ~5 ms, a floor
 that fills the view ~6 ms, and each scene geom ~10-30 µs (one draw call
@@ -44,19 +50,30 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
-from sim.errors import InvalidParameter, RenderError
+from sim.errors import RenderError
 from sim.geometry import cells
 from sim.viz.colours import robot_colors
+from sim.viz.hud import Hud, hud_height
+from sim.viz.plots import length_units
 from sim.viz.posing import RobotPoser
 from sim.viz.raster import RasterOverlays, floor_mask, region_outlines
 from sim.viz.shapes import cell_triangles, ring_mesh, simplify_indices
-from sim.world import build, resolved
+from sim.viz.style import RASTER_MIN_ROBOTS, RenderStyle, fitted_size, view_of
+from sim.world import build
 
-__all__ = ["CAMERA_NAME", "RASTER_MIN_ROBOTS", "FrameRenderer", "Overlay", "RenderStyle", "render_frame"]
+__all__ = [
+    "CAMERA_NAME",
+    "RASTER_MIN_ROBOTS",
+    "FrameRenderer",
+    "Overlay",
+    "PixelOverlay",
+    "RenderStyle",
+    "fitted_size",
+    "render_frame",
+]
 
 CAMERA_NAME = "viscov_top"
 """Name of the orthographic top-down camera added to the model for rendering."""
@@ -64,91 +81,14 @@ CAMERA_NAME = "viscov_top"
 RING_PREFIX = "viscov_ring"
 """Names of the sensing-ring meshes added to the model (one per distinct finite radius)."""
 
-RASTER_MIN_ROBOTS = 100
-"""From this many robots on, ``RenderStyle(overlay="auto")`` draws the overlays into the pixels."""
-
-OVERLAYS = ("auto", "geoms", "raster")
-"""How the overlays are drawn: scene geoms, into the pixels, or by the robot count (``RASTER_MIN_ROBOTS``)."""
-
 Overlay = Callable[[object, int], None]
 """A render-time hook ``overlay(scene, k)``: append decor geoms to the ``mujoco.MjvScene`` of
 recording index ``k`` (from ``scene.ngeom`` on, at most up to ``scene.maxgeom``)."""
 
-
-@dataclass(frozen=True)
-class RenderStyle:
-    """What the overlays show and how thick they are.
-
-    Attributes
-    ----------
-    cells, sensing, trails : bool
-        Draw each robot's cell, sensing circle, trajectory so far.
-    cell_alpha : float
-        Opacity of the cell fill.
-    cell_blend : {"floor", "gl"}
-        How the translucent fill is made.  ``"floor"`` (default): cells lie on
-        the uniform floor inside A, where nothing else is under them, so the
-        blend α·colour + (1 − α)·floor is computed once and drawn opaque; the
-        pixels are the same as GL blending gives, at half the fill cost (MuJoCo
-        draws a transparent geom in two passes).  Falls back to ``"gl"`` when
-        the model has no geom named ``floor``.  ``"gl"``: GL alpha blending.
-    trail_tolerance_px : float
-        Largest distance between a drawn trajectory and the recorded one, in pixels.
-    line_px : float
-        Width of sensing circles and trajectories, in pixels.
-    tolerance_px : float
-        Largest distance between a drawn polygon or polyline and the true curve, in pixels.
-    margin : float
-        Empty border around the environment's bounding box, as a fraction of its size.
-    robot_px : float
-        Smallest drawn radius of a robot's body, in pixels (bodies smaller than
-        that are enlarged in the picture only).
-    still_px : float
-        :func:`sim.viz.video.render_video` repeats the previous frame instead of
-        rendering when no robot has moved by more than this many pixels since
-        it (0: render every frame that shows a new sample).
-    overlay : {"auto", "geoms", "raster"}
-        ``"geoms"``: the overlays are MuJoCo scene geoms.  ``"raster"``: they are
-        filled into the frame's pixels (:mod:`sim.viz.raster`; needs a plain floor,
-        else geoms are used), robot bodies as flat discs.  ``"auto"``: raster from
-        ``RASTER_MIN_ROBOTS`` robots on.
-
-    Examples
-    --------
-    >>> RenderStyle(cell_alpha=0)
-    Traceback (most recent call last):
-    ...
-    sim.errors.InvalidParameter: RenderStyle.cell_alpha must be a positive number, got 0
-    """
-
-    cells: bool = True
-    sensing: bool = True
-    trails: bool = True
-    cell_alpha: float = 0.35
-    cell_blend: str = "floor"
-    line_px: float = 2.5
-    tolerance_px: float = 0.75
-    trail_tolerance_px: float = 1.0
-    margin: float = 0.04
-    robot_px: float = 6.0
-    still_px: float = 0.1
-    overlay: str = "auto"
-
-    def __post_init__(self):
-        if self.overlay not in OVERLAYS:
-            raise InvalidParameter(f"RenderStyle.overlay must be one of {OVERLAYS}, got {self.overlay!r}")
-        if self.cell_blend not in ("floor", "gl"):
-            raise InvalidParameter(f"RenderStyle.cell_blend must be 'floor' or 'gl', got {self.cell_blend!r}")
-        for name in ("cell_alpha", "line_px", "tolerance_px", "trail_tolerance_px", "robot_px"):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and v > 0 and math.isfinite(v)):
-                raise InvalidParameter(f"RenderStyle.{name} must be a positive number, got {v!r}")
-        if not 0 < self.cell_alpha <= 1:
-            raise InvalidParameter(f"RenderStyle.cell_alpha must be in (0, 1], got {self.cell_alpha}")
-        if not (isinstance(self.still_px, int | float) and 0 <= self.still_px < 1):
-            raise InvalidParameter(f"RenderStyle.still_px must be in [0, 1) pixels, got {self.still_px!r}")
-        if not 0 <= self.margin < 1:
-            raise InvalidParameter(f"RenderStyle.margin must be in [0, 1), got {self.margin}")
+PixelOverlay = Callable[[np.ndarray, int], None]
+"""A hook ``overlay(image, k)`` drawing into the rendered (H, W, 3) uint8 ``image`` of recording
+index ``k``, in place.  A video frame that repeats the one before is drawn again from the same
+scene image, so a hook must draw the same pixels for the same ``k``."""
 
 
 def _light_gain(model) -> np.ndarray:
@@ -172,19 +112,6 @@ def _light_gain(model) -> np.ndarray:
     return np.maximum(gain, 1e-3)
 
 
-def _view(env, size: tuple[int, int], margin: float) -> tuple[np.ndarray, float]:
-    """Centre and vertical extent (world units) of the view framing A and its walls in an image of ``size``."""
-    W, H = size
-    # frame the walls too: they stand outside A, as thick as the default MJCF makes them
-    walls = resolved(env)
-    pad = walls.margin + walls.thickness
-    xmin, ymin, xmax, ymax = env.bounds
-    xmin, ymin, xmax, ymax = xmin - pad, ymin - pad, xmax + pad, ymax + pad
-    width, height = xmax - xmin, ymax - ymin
-    extent = max(height, width * H / W) * (1 + 2 * margin)
-    return np.array([(xmin + xmax) / 2, (ymin + ymax) / 2]), extent
-
-
 class FrameRenderer:
     """Renders frames of one recording; holds the GL context, so close it (or use ``with``).
 
@@ -206,6 +133,8 @@ class FrameRenderer:
     overlays : sequence of Overlay
         Extra render-time hooks, called in order after the built-in overlays
         of ``style`` (cells, sensing circles, trails).
+    pixel_overlays : sequence of PixelOverlay
+        Hooks drawing into the rendered image, called in order before the heads-up display.
 
     Attributes
     ----------
@@ -217,6 +146,10 @@ class FrameRenderer:
         The robots' colours (:func:`sim.viz.colours.robot_colors`).
     overlays : list of Overlay
         The hooks :meth:`render` calls, built-in ones first.
+    pixel_overlays : list of PixelOverlay
+        The hooks :meth:`decorate` calls, the heads-up display (``hud``) last.
+    hud : Hud or None
+        The strip under the map (``style.hud``); the map fills the rows above ``hud.top``.
     cell_frames, dropped_geoms, last_geoms : int
         Frames whose cells were computed, overlay geoms that did not fit in
         the scene, and overlay geoms of the last frame.
@@ -239,6 +172,7 @@ class FrameRenderer:
         cells_fn: Callable | None = None,
         max_geom: int = 20000,
         overlays: Sequence[Overlay] = (),
+        pixel_overlays: Sequence[PixelOverlay] = (),
     ):
         self.recording = recording
         self.style = style or RenderStyle()
@@ -253,7 +187,12 @@ class FrameRenderer:
             raise RenderError(f"{self.n} robots in positions but {len(self.radii)} radii")
         if model_xml is None:
             model_xml = build(recording.env, self.positions[0], self.radii)
-        self._center, self._extent = _view(recording.env, self.size, self.style.margin)
+        strip = hud_height(self.size[0]) if self.style.hud else 0
+        if strip and self.size[1] - strip < 2:
+            raise RenderError(
+                f"a {self.size[0]}x{self.size[1]} frame has no room for the map above its strip"
+            )
+        self._center, self._extent = view_of(recording.env, self.size, self.style.margin, strip)
         self.pixel = self._extent / self.size[1]
         self._line_w = self.style.line_px * self.pixel
         self.tolerance = self.style.tolerance_px * self.pixel
@@ -287,6 +226,20 @@ class FrameRenderer:
             )
         )
         self.overlays: list[Overlay] = [hook for on, hook in built_in if on] + list(overlays)
+        self.hud = (
+            Hud(
+                self.size,
+                strip,
+                pixel=self.pixel,
+                times=recording.times,
+                coverage=recording.coverage,
+                max_coverage=recording.max_coverage,
+                units=length_units(recording.env),
+            )
+            if strip
+            else None
+        )
+        self.pixel_overlays: list[PixelOverlay] = list(pixel_overlays) + ([self.hud] if self.hud else [])
         self._open_renderer(max_geom)
         self._raster = self._raster_overlays() if want_raster else None
 
@@ -320,6 +273,7 @@ class FrameRenderer:
                 name=f"{RING_PREFIX}{j}", uservert=verts.ravel().tolist(), userface=faces.ravel().tolist()
             )
             self._ring_of[r] = f"{RING_PREFIX}{j}"
+        self._cover_view(spec)
         try:
             self.model = spec.compile()
         except Exception as exc:
@@ -330,6 +284,16 @@ class FrameRenderer:
         # Sensor sites sit above the robot bodies; they would show as dots.
         self._option.sitegroup[:] = 0
         self._hide_edge_on_planes()
+
+    def _cover_view(self, spec) -> None:
+        """Stretch the plane named ``floor`` under the whole view, so no part of the frame is background."""
+        floor = next((g for g in spec.geoms if g.name == "floor"), None)
+        if floor is None:
+            return
+        half = 0.5 * self._extent * np.array([self.size[0] / self.size[1], 1.0])
+        # the floor is centred on A's box; reach every corner of the view from there
+        reach = np.abs(self._center - np.asarray(floor.pos[:2], dtype=float)) + half
+        floor.size = [max(float(floor.size[0]), reach[0]), max(float(floor.size[1]), reach[1]), floor.size[2]]
 
     def _paint_robots(self) -> None:
         """Robot bodies in their colours, lit to show exactly that colour, and at least ``robot_px`` wide."""
@@ -597,10 +561,21 @@ class FrameRenderer:
         return self.cell_triangles(k) if self.style.cells else None
 
     def render(self, k: int, prepared=None) -> np.ndarray:
-        """The frame at recording index ``k`` as an (H, W, 3) uint8 array.
+        """The frame at recording index ``k`` as an (H, W, 3) uint8 array: :meth:`scene`, then :meth:`decorate`.
 
         ``prepared`` is what :meth:`prepare` returns for ``k``, if it was computed ahead.
         """
+        return self.decorate(self.scene(k, prepared), k)
+
+    def decorate(self, img: np.ndarray, k: int) -> np.ndarray:
+        """``img`` with the pixel overlays of recording index ``k`` drawn into it (in place), the HUD last."""
+        k = k % len(self.positions)
+        for overlay in self.pixel_overlays:
+            overlay(img, k)
+        return img
+
+    def scene(self, k: int, prepared=None) -> np.ndarray:
+        """The frame at recording index ``k`` without the pixel overlays (a new array)."""
         mj = self._mj
         if not -len(self.positions) <= k < len(self.positions):
             raise IndexError(f"frame {k} out of range for a recording of {len(self.positions)} samples")
@@ -645,6 +620,7 @@ def render_frame(
     model_xml: str | None = None,
     cells_fn: Callable | None = None,
     overlays: Sequence[Overlay] = (),
+    pixel_overlays: Sequence[PixelOverlay] = (),
 ) -> np.ndarray:
     """Render one frame (recording index ``index``) as an (H, W, 3) uint8 array.
 
@@ -658,6 +634,12 @@ def render_frame(
         image = render_frame(recording, 0, size=(640, 360))  # (360, 640, 3) uint8
     """
     with FrameRenderer(
-        recording, size=size, style=style, model_xml=model_xml, cells_fn=cells_fn, overlays=overlays
+        recording,
+        size=size,
+        style=style,
+        model_xml=model_xml,
+        cells_fn=cells_fn,
+        overlays=overlays,
+        pixel_overlays=pixel_overlays,
     ) as fr:
         return fr.render(index)

@@ -21,8 +21,7 @@ import numpy as np
 from sim.errors import InvalidParameter
 from sim.io import atomic_path
 from sim.viz.cellworker import geometry_pool
-from sim.viz.frames import FrameRenderer, Overlay, RenderStyle
-from sim.viz.plots import length_units
+from sim.viz.frames import FrameRenderer, Overlay, PixelOverlay, RenderStyle, fitted_size
 
 __all__ = [
     "PREFETCH",
@@ -30,8 +29,6 @@ __all__ = [
     "frame_indices",
     "render_plan",
     "render_video",
-    "stamp_label",
-    "text_patch",
     "video_writer",
 ]
 
@@ -173,6 +170,8 @@ def render_video(
     preset: str = "superfast",
     worker: bool | None = None,
     overlays: Sequence[Overlay] = (),
+    pixel_overlays: Sequence[PixelOverlay] = (),
+    fit: bool = True,
 ) -> RenderStats:
     """Render ``recording`` to an H.264 (yuv420p) MP4 at ``path``, atomically.
 
@@ -184,12 +183,15 @@ def render_video(
     fps : int
         Frames per second of the video.
     size : (int, int)
-        Width and height; both even (yuv420p needs it).
+        Width and height; both even (yuv420p needs it).  With ``fit`` (default) they bound the
+        frame, whose size is :func:`~sim.viz.style.fitted_size`: the aspect of A's bounding box
+        plus the heads-up strip, even, as large as fits (no black side bars); else the frame is
+        exactly ``size``.
     frames : sequence of int, optional
         Recording indices to show, one per video frame.  By default the
         recording is resampled at ``fps`` video frames per second, playing
         ``speed`` simulated seconds per second (see :func:`frame_indices`).
-    style, model_xml, cells_fn, overlays
+    style, model_xml, cells_fn, overlays, pixel_overlays
         As for :class:`~sim.viz.frames.FrameRenderer`.
     progress : callable, optional
         ``progress(done, total)`` after each frame.
@@ -217,13 +219,21 @@ def render_video(
     W, H = int(size[0]), int(size[1])
     if W % 2 or H % 2:
         raise InvalidParameter(f"video size must be even for yuv420p, got {W}x{H}")
+    if fit:
+        W, H = fitted_size(recording.env, (W, H), style)
     idx = frame_indices(recording.times, fps, speed) if frames is None else np.asarray(frames, dtype=int)
     if len(idx) == 0:
         raise InvalidParameter("no frames to render")
     stats = RenderStats(size=(W, H), fps=int(fps))
     t_start = time.perf_counter()
     with FrameRenderer(
-        recording, size=(W, H), style=style, model_xml=model_xml, cells_fn=cells_fn, overlays=overlays
+        recording,
+        size=(W, H),
+        style=style,
+        model_xml=model_xml,
+        cells_fn=cells_fn,
+        overlays=overlays,
+        pixel_overlays=pixel_overlays,
     ) as fr:
         plan = render_plan(fr.positions, idx, fr.style.still_px * fr.pixel)
         with atomic_path(Path(path)) as tmp:
@@ -231,7 +241,7 @@ def render_video(
             try:
                 pool = geometry_pool(fr, cells_fn, sum(k is not None for k in plan), worker)
                 try:
-                    _encode(fr, plan, pool, writer, stats, progress)
+                    _encode(fr, plan, idx, pool, writer, stats, progress)
                 finally:
                     pool.shutdown()
             finally:
@@ -242,48 +252,12 @@ def render_video(
     return stats
 
 
-def text_patch(text: str, height: int) -> np.ndarray:
-    """``text`` rasterised once, dark on transparent, as an (h, w, 4) float array in [0, 1].
+def _encode(fr: FrameRenderer, plan: list, idx, pool, writer, stats: RenderStats, progress) -> None:
+    """Render (or repeat) and encode the frames of ``plan``, ``PREFETCH`` frames' cells requested ahead.
 
-    Examples
-    --------
-    >>> patch = text_patch("lengths in m", 20)
-    >>> patch.shape[0], patch.shape[2], bool(patch[..., 3].max() > 0.5)
-    (20, 4, True)
+    A repeated frame reuses the scene of the one before; its pixel overlays (the time and H of
+    its own sample ``idx[f]``) are drawn again.
     """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg  # lazy: matplotlib only for a label
-    from matplotlib.figure import Figure
-
-    dpi = 100
-    width = max(4 * height, int(0.7 * height * len(text)) + height)
-    fig = Figure(figsize=(width / dpi, height / dpi), dpi=dpi)
-    fig.patch.set_alpha(0.0)
-    fig.text(0.5 * height / width, 0.5, text, va="center", ha="left", fontsize=0.5 * height * 72 / dpi)
-    canvas = FigureCanvasAgg(fig)
-    canvas.draw()
-    return np.asarray(canvas.buffer_rgba(), dtype=float) / 255.0
-
-
-def stamp_label(image: np.ndarray, patch: np.ndarray) -> np.ndarray:
-    """``image`` (H, W, 3) uint8 with ``patch`` alpha-blended into its bottom-left corner.
-
-    Examples
-    --------
-    >>> img = np.full((40, 120, 3), 255, dtype=np.uint8)
-    >>> out = stamp_label(img, text_patch("m", 20))
-    >>> bool(out[20:, :80].min() < 128), bool((out[:20] == 255).all())
-    (True, True)
-    """
-    h, w = min(patch.shape[0], image.shape[0]), min(patch.shape[1], image.shape[1])
-    out = np.array(image, copy=True)
-    a = patch[:h, :w, 3:4]
-    region = out[-h:, :w].astype(float)
-    out[-h:, :w] = np.round(region * (1 - a) + 255.0 * patch[:h, :w, :3] * a).astype(np.uint8)
-    return out
-
-
-def _encode(fr: FrameRenderer, plan: list, pool, writer, stats: RenderStats, progress) -> None:
-    """Render (or repeat) and encode the frames of ``plan``, ``PREFETCH`` frames' cells requested ahead."""
     todo = iter([k for k in plan if k is not None])
     ahead: deque = deque()
 
@@ -294,11 +268,8 @@ def _encode(fr: FrameRenderer, plan: list, pool, writer, stats: RenderStats, pro
                 return
             ahead.append(pool.submit(fr, k))
 
-    img = None
+    base = None
     total_geoms = 0
-    units = length_units(fr.recording.env)
-    # the coordinates' unit, in the corner of every frame
-    label = None if units is None else text_patch(f"lengths in {units}", max(16, fr.size[1] // 30))
     refill()
     for f, k in enumerate(plan):
         t0 = time.perf_counter()
@@ -306,13 +277,12 @@ def _encode(fr: FrameRenderer, plan: list, pool, writer, stats: RenderStats, pro
             prepared = ahead.popleft().result()
             refill()
             t1 = time.perf_counter()
-            img = fr.render(k, prepared)
-            if label is not None:
-                img = stamp_label(img, label)
+            base = fr.scene(k, prepared)
             stats.rendered += 1
             total_geoms += fr.last_geoms
         else:
             t1 = time.perf_counter()
+        img = fr.decorate(base.copy(), int(idx[f])) if fr.pixel_overlays else base
         t2 = time.perf_counter()
         writer.append_data(img)
         t3 = time.perf_counter()
