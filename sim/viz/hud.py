@@ -72,7 +72,7 @@ def glyph(char: str, rows: int) -> np.ndarray:
     Examples
     --------
     >>> m = glyph("8", 20)
-    >>> m.shape[0], bool(m.max() > 0.9), glyph(" ", 20).max() == 0
+    >>> m.shape[0], bool(m.max() > 0.9), bool(glyph(" ", 20).max() == 0)
     (20, True, True)
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg  # lazy: matplotlib only for the text

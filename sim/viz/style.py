@@ -141,7 +141,7 @@ def fitted_size(env, bound: tuple[int, int], style: RenderStyle | None = None) -
     >>> square = Environment([(0, 0), (1, 0), (1, 1), (0, 1)])
     >>> wide = Environment([(0, 0), (4, 0), (4, 1), (0, 1)])
     >>> fitted_size(square, (1280, 720)), fitted_size(wide, (1280, 720))
-    ((628, 720), (1280, 406))
+    ((676, 720), (1280, 442))
     >>> fitted_size(square, (1280, 720), RenderStyle(hud=False))
     (720, 720)
     """

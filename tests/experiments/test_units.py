@@ -11,7 +11,7 @@ from sim.experiments.run import build_world, metrics_of
 from sim.experiments.scenario import load_scenario, with_overrides
 from sim.geometry import Environment
 from sim.viz.plots import length_units, states_figure
-from sim.viz.video import stamp_label, text_patch
+from sim.viz.hud import Hud, text_mask
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -43,9 +43,15 @@ def test_the_states_figure_labels_its_axes_with_the_unit():
     assert length_units(env) is None and length_units(_metres(env)) == "m"
 
 
-def test_the_video_label_is_drawn_in_the_corner():
-    frame = np.full((360, 640, 3), 230, dtype=np.uint8)
-    out = stamp_label(frame, text_patch("lengths in m", 24))
-    changed = np.argwhere((out != frame).any(axis=2))
-    assert len(changed) > 50  # the text is there
-    assert changed[:, 0].min() >= 360 - 24 and changed[:, 1].max() < 320  # bottom-left corner only
+def test_the_video_scale_bar_is_labelled_with_the_unit():
+    t = np.linspace(0.0, 1.0, 11)
+    kw = dict(pixel=0.05, times=t, coverage=0.5 + 0.1 * t, max_coverage=1.0)
+    named, plain = Hud((640, 400), 40, units="m", **kw), Hud((640, 400), 40, units=None, **kw)
+    assert named.scale_length == plain.scale_length == 5.0  # 640 px x 0.05 / 5 = 6.4, nearest round: 5
+    # the label is the only difference, and it says "5 m" where the other says "5"
+    diff = np.argwhere((named.strip != plain.strip).any(axis=2))
+    assert len(diff) > 20
+    line = named.line
+    assert text_mask("5 m", line).shape[1] > text_mask("5", line).shape[1]
+    top, left, _, cols = named.scale_box
+    assert diff[:, 0].max() < top and diff[:, 1].min() >= left - line and diff[:, 1].max() < left + cols + line

@@ -110,7 +110,10 @@ def test_raster_overlays_have_the_colours_of_the_gl_ones(raster_frames):
         want = f["alpha"] * 255 * f["colors"][i, :3] + (1 - f["alpha"]) * _at(bare, fmap, xy)
         assert np.abs(_at(img, fmap, xy) - want).max() <= LEVELS
     # sensing circle, trail and bodies in the robot colour; the floor untouched outside the discs
-    assert np.abs(_at(img, fmap, (1.5, 0.5 - 0.3)) - 255 * f["colors"][1, :3]).max() <= LEVELS
+    # the ring's centre line, half a pixel inwards: _at rounds to the nearest pixel index, and the
+    # raster ring's chords lie up to tolerance_px inside the true circle
+    half = 0.5 / (fmap(np.array([1.0, 0.0]))[0] - fmap(np.array([0.0, 0.0]))[0])
+    assert np.abs(_at(img, fmap, (1.5, 0.5 - 0.3 + half)) - 255 * f["colors"][1, :3]).max() <= LEVELS
     assert np.abs(_at(img, fmap, (0.45, 0.5)) - 255 * f["colors"][0, :3]).max() <= LEVELS
     assert np.abs(_at(img, fmap, REC.positions[10, 1]) - 255 * f["colors"][1, :3]).max() <= LEVELS
     assert np.abs(_at(img, fmap, (1.1, 0.1)) - _at(bare, fmap, (1.1, 0.1))).max() <= 1

@@ -92,6 +92,12 @@ class Rec:
     radii: np.ndarray
     times: np.ndarray
     positions: np.ndarray
+    coverage: np.ndarray | None = None
+    max_coverage: float = 1.0
+
+    def __post_init__(self):
+        if self.coverage is None:  # the heads-up display's H(t): any curve will do here
+            self.coverage = np.linspace(0.5, 0.8, len(self.times))
 
 
 ENV = Environment([(0, 0), (2, 0), (2, 1), (0, 1)], name="strip")
@@ -205,14 +211,15 @@ def test_trail_grows_with_time():
 def test_render_video_writes_h264_atomically(tmp_path):
     import imageio.v2 as imageio
 
+    from sim.viz.frames import fitted_size
     from sim.viz.render import render_video
 
     out = tmp_path / "v.mp4"
     stats = render_video(REC, out, fps=10, size=(320, 160))
-    assert stats.frames == 11 and out.exists()
+    assert stats.frames == 11 and out.exists() and stats.size == fitted_size(REC.env, (320, 160))
     reader = imageio.get_reader(out)
     meta = reader.get_meta_data()
-    assert meta["codec"] == "h264" and meta["pix_fmt"].startswith("yuv420p") and meta["size"] == (320, 160)
+    assert meta["codec"] == "h264" and meta["pix_fmt"].startswith("yuv420p") and meta["size"] == stats.size
     n = sum(1 for _ in reader)
     assert n == 11
     assert [p.name for p in tmp_path.iterdir()] == ["v.mp4"]
