@@ -148,12 +148,16 @@ def fitted_size(env, bound: tuple[int, int], style: RenderStyle | None = None) -
     style = style or RenderStyle()
     xmin, ymin, xmax, ymax = framed_box(env)
     aspect = (xmax - xmin) / (ymax - ymin)
-    Wb, Hb = int(bound[0]), int(bound[1])
+    Wb, Hb = 2 * (int(bound[0]) // 2), 2 * (int(bound[1]) // 2)
 
-    def rows(w: int) -> int:
-        return max(2, 2 * round(w / aspect / 2)) + (hud_height(w) if style.hud else 0)
+    def strip(w: int) -> int:
+        return hud_height(w) if style.hud else 0
 
-    w = min(Wb, 2 * (Wb // 2))
-    while w > 2 and rows(w) > Hb:
+    rows = max(2, 2 * round(Wb / aspect / 2)) + strip(Wb)
+    if rows <= Hb:
+        return Wb, rows  # as wide as the bound
+    # as tall as the bound: the widest even width whose map (above the strip) is at least that wide
+    w = Wb
+    while w > 2 and w > (Hb - strip(w)) * aspect + 1:
         w -= 2
-    return w, min(rows(w), 2 * (Hb // 2))
+    return w, Hb
