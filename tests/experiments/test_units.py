@@ -10,8 +10,8 @@ import numpy as np
 from sim.experiments.run import build_world, metrics_of
 from sim.experiments.scenario import load_scenario, with_overrides
 from sim.geometry import Environment
-from sim.viz.plots import length_units, states_figure
 from sim.viz.hud import Hud, text_mask
+from sim.viz.plots import length_units, states_figure
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -54,4 +54,6 @@ def test_the_video_scale_bar_is_labelled_with_the_unit():
     line = named.line
     assert text_mask("5 m", line).shape[1] > text_mask("5", line).shape[1]
     top, left, _, cols = named.scale_box
-    assert diff[:, 0].max() < top and diff[:, 1].min() >= left - line and diff[:, 1].max() < left + cols + line
+    assert (
+        diff[:, 0].max() < top and diff[:, 1].min() >= left - line and diff[:, 1].max() < left + cols + line
+    )
