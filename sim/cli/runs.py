@@ -69,7 +69,12 @@ def add_commands(sub) -> None:
     r.add_argument("--seed", type=nonneg_int, default=None, metavar="N", help="override run.seed")
     r.add_argument("--fps", type=positive_int, default=None, metavar="N", help="override video.fps")
     r.add_argument(
-        "--size", type=video_size, default=None, metavar="WxH", help="override video.size, e.g. 1280x720"
+        "--size",
+        type=video_size,
+        default=None,
+        metavar="WxH",
+        help="override video.size, e.g. 1280x720: the bound of the frame, which takes A's aspect "
+        "(plus the strip with time, H and the scale bar) at the largest even size within it",
     )
     r.add_argument(
         "--duration",
@@ -107,7 +112,15 @@ def add_commands(sub) -> None:
     )
     v.add_argument("run_dir", type=Path, help="a run directory written by 'run'")
     v.add_argument("--fps", type=positive_int, default=None, help="frames per second (default: the run's)")
-    v.add_argument("--size", type=video_size, default=None, help="WIDTHxHEIGHT (default: the run's)")
+    v.add_argument(
+        "--size",
+        type=video_size,
+        default=None,
+        metavar="WxH",
+        help="bound of the frame (default: the run's video.size); the frame takes the aspect of A's "
+        "bounding box plus the strip under it (time, H(t) and its plot, a scale bar), at the largest "
+        "even size within the bound: a wide A fills the width, a tall one the height",
+    )
     v.add_argument(
         "--speed",
         type=positive_float,

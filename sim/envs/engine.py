@@ -39,7 +39,7 @@ from sim.experiments import Scenario, build_world, load_scenario
 from sim.geometry import cells, coverage, max_coverage, uniform_points
 from sim.geometry.densities import arcs_integral, segments_integral
 from sim.geometry.visibility import visibility
-from sim.viz.frames import FrameRenderer
+from sim.viz.frames import FrameRenderer, fitted_size
 from sim.world import Recording, StepTiming, resolved
 
 __all__ = ["START_MODES", "CoverageEngine", "HeldVelocity", "cell_measure"]
@@ -262,10 +262,12 @@ class CoverageEngine:
         )
 
     def render(self) -> np.ndarray:
-        """The current state as an (H, W, 3) uint8 frame at the scenario's video size (offscreen EGL).
+        """The current state as an (H, W, 3) uint8 frame within the scenario's video size (offscreen EGL).
 
         Drawn by :class:`sim.viz.frames.FrameRenderer` from the episode's
-        recording: cells, sensing circles and trajectories so far.
+        recording: cells, sensing circles and trajectories so far, and the strip with the
+        time and H(t); the frame has the video's size, :func:`sim.viz.frames.fitted_size`.
         """
-        with FrameRenderer(self.recording(), size=self.scenario.video.size, model_xml=self.world.xml) as fr:
+        size = fitted_size(self.scenario.env, self.scenario.video.size)
+        with FrameRenderer(self.recording(), size=size, model_xml=self.world.xml) as fr:
             return fr.render(-1)

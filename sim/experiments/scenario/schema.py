@@ -293,7 +293,13 @@ class VideoSpec:
 
     enabled: bool = key("Render video.mp4 after the run.", default=True)
     fps: int = key("Frames per second of the video.", "1/s", default=30)
-    size: tuple[int, int] = key("[width, height] in pixels, even numbers.", "pixels", default=(1280, 720))
+    size: tuple[int, int] = key(
+        "[width, height] in pixels, even numbers: the bound of the frame.  The frame takes the aspect of "
+        "A's bounding box (walls and margin included) plus the strip under it (time, H(t), a scale bar), "
+        "and is the largest even size within the bound: a wide A fills the width, a tall one the height.",
+        "pixels",
+        default=(1280, 720),
+    )
     speed: float = key("Simulated seconds per second of video.", default=1.0)
 
 
