@@ -68,6 +68,8 @@ class PaperUnlimitedController:
         The paper controller's cap on the speed near a reflex vertex, in rad/s
         (see ``VisibilityPowerController``), with the same default.
 
+    Notes
+    -----
     The law is exact when the local view was built with unlimited radii
     (``r = inf``): B_c^i (radius r_i + R_max, eq. 12) then holds every robot, as
     unlimited sensors need.  A view built with finite radii knows only the
