@@ -5,6 +5,9 @@ Modules:
 * :mod:`sim.viz.render`: the public names of video rendering, and its benchmark;
 * :mod:`sim.viz.frames`: :class:`~sim.viz.frames.FrameRenderer`, one frame with its overlays;
 * :mod:`sim.viz.video`: :func:`~sim.viz.video.render_video`, the frame plan and the encoder;
+* :mod:`sim.viz.style`: :class:`~sim.viz.style.RenderStyle`, the view, the frame size that fits A;
+* :mod:`sim.viz.hud`: the strip under the map (time, H(t) and its plot, the scale bar);
+* :mod:`sim.viz.raster`: the overlays drawn into the pixels, for large swarms;
 * :mod:`sim.viz.cellworker`: the worker process that computes cells ahead of the renderer;
 * :mod:`sim.viz.shapes`: drawing geometry (cell triangles, ring mesh, trail simplification);
 * :mod:`sim.viz.colours`: the robot palette and the figures' colours;

@@ -3,7 +3,8 @@
 The public names of the drawing modules, in one place:
 
 * :mod:`sim.viz.frames`: :class:`FrameRenderer` (one frame, the overlays as
-  render-time hooks), :class:`RenderStyle`, :func:`render_frame`;
+  render-time hooks: scene geoms, then pixels), :class:`RenderStyle`, :func:`render_frame`,
+  :func:`fitted_size` (the frame size that takes A's aspect);
 * :mod:`sim.viz.video`: :func:`render_video`, :class:`RenderStats`,
   :func:`frame_indices`;
 * :mod:`sim.viz.shapes`: :func:`simplify_indices` and the other drawing geometry;
@@ -32,7 +33,15 @@ from sim.experiments.run import build_world
 from sim.experiments.scenario import load_scenario
 from sim.viz.cellworker import POOL_MIN_FRAMES
 from sim.viz.colours import robot_colors
-from sim.viz.frames import CAMERA_NAME, FrameRenderer, Overlay, RenderStyle, render_frame
+from sim.viz.frames import (
+    CAMERA_NAME,
+    FrameRenderer,
+    Overlay,
+    PixelOverlay,
+    RenderStyle,
+    fitted_size,
+    render_frame,
+)
 from sim.viz.shapes import simplify_indices
 from sim.viz.video import RenderStats, frame_indices, render_video, video_writer
 from sim.world import MJCFOptions, World, WorldConfig
@@ -42,11 +51,13 @@ __all__ = [
     "POOL_MIN_FRAMES",
     "FrameRenderer",
     "Overlay",
+    "PixelOverlay",
     "RenderError",
     "RenderStats",
     "RenderStyle",
     "benchmark",
     "benchmark_office",
+    "fitted_size",
     "frame_indices",
     "render_frame",
     "render_video",
