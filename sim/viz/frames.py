@@ -56,12 +56,12 @@ import numpy as np
 from sim.errors import RenderError
 from sim.geometry import cells
 from sim.viz.colours import robot_colors
-from sim.viz.hud import Hud, hud_height
+from sim.viz.hud import Hud
 from sim.viz.plots import length_units
 from sim.viz.posing import RobotPoser
 from sim.viz.raster import RasterOverlays, floor_mask, region_outlines
 from sim.viz.shapes import cell_triangles, ring_mesh, simplify_indices
-from sim.viz.style import RASTER_MIN_ROBOTS, RenderStyle, fitted_size, view_of
+from sim.viz.style import RASTER_MIN_ROBOTS, RenderStyle, fitted_size, strip_rows, view_of
 from sim.world import build
 
 __all__ = [
@@ -187,11 +187,7 @@ class FrameRenderer:
             raise RenderError(f"{self.n} robots in positions but {len(self.radii)} radii")
         if model_xml is None:
             model_xml = build(recording.env, self.positions[0], self.radii)
-        strip = hud_height(self.size[0]) if self.style.hud else 0
-        if strip and self.size[1] - strip < 2:
-            raise RenderError(
-                f"a {self.size[0]}x{self.size[1]} frame has no room for the map above its strip"
-            )
+        strip = strip_rows(self.style, *self.size)
         self._center, self._extent = view_of(recording.env, self.size, self.style.margin, strip)
         self.pixel = self._extent / self.size[1]
         self._line_w = self.style.line_px * self.pixel

@@ -14,7 +14,15 @@ from sim.errors import InvalidParameter
 from sim.viz.hud import hud_height
 from sim.world import resolved
 
-__all__ = ["OVERLAYS", "RASTER_MIN_ROBOTS", "RenderStyle", "fitted_size", "framed_box", "view_of"]
+__all__ = [
+    "OVERLAYS",
+    "RASTER_MIN_ROBOTS",
+    "RenderStyle",
+    "fitted_size",
+    "framed_box",
+    "strip_rows",
+    "view_of",
+]
 
 RASTER_MIN_ROBOTS = 100
 """From this many robots on, ``RenderStyle(overlay="auto")`` draws the overlays into the pixels."""
@@ -149,15 +157,25 @@ def fitted_size(env, bound: tuple[int, int], style: RenderStyle | None = None) -
     xmin, ymin, xmax, ymax = framed_box(env)
     aspect = (xmax - xmin) / (ymax - ymin)
     Wb, Hb = 2 * (int(bound[0]) // 2), 2 * (int(bound[1]) // 2)
-
-    def strip(w: int) -> int:
-        return hud_height(w) if style.hud else 0
-
-    rows = max(2, 2 * round(Wb / aspect / 2)) + strip(Wb)
-    if rows <= Hb:
-        return Wb, rows  # as wide as the bound
+    rows = max(2, 2 * round(Wb / aspect / 2))
+    frame = rows + strip_rows(style, Wb, rows + hud_height(Wb))
+    if frame <= Hb:
+        return Wb, frame  # as wide as the bound
     # as tall as the bound: the widest even width whose map (above the strip) is at least that wide
     w = Wb
-    while w > 2 and w > (Hb - strip(w)) * aspect + 1:
+    while w > 2 and w > (Hb - strip_rows(style, w, Hb)) * aspect + 1:
         w -= 2
     return w, Hb
+
+
+def strip_rows(style: RenderStyle, width: int, height: int) -> int:
+    """Rows of the heads-up strip in a frame (width, height): none without ``style.hud``, or when it
+    would take more than half the frame.
+
+    Examples
+    --------
+    >>> strip_rows(RenderStyle(), 1280, 720), strip_rows(RenderStyle(), 320, 40)
+    (84, 0)
+    """
+    rows = hud_height(width)
+    return rows if style.hud and height >= 2 * rows else 0

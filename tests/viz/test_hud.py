@@ -9,7 +9,7 @@ import pytest
 
 from sim.geometry import Environment
 from sim.viz.hud import CURVE, INK, MARK, Hud, hud_height, nice_length
-from sim.viz.style import RenderStyle, fitted_size, framed_box
+from sim.viz.style import RenderStyle, fitted_size, framed_box, strip_rows
 from tests.viz.test_render import REC, Rec, needs_gl
 
 T = np.linspace(0.0, 4.0, 81)
@@ -91,13 +91,14 @@ BOXES = {
 
 
 @pytest.mark.parametrize("name", sorted(BOXES))
-@pytest.mark.parametrize("bound", [(1280, 720), (320, 240), (720, 1280), (642, 642)])
+@pytest.mark.parametrize("bound", [(1280, 720), (320, 240), (720, 1280), (642, 642), (16, 16), (320, 40)])
 @pytest.mark.parametrize("hud", [True, False])
 def test_the_frame_takes_the_aspect_of_a_within_the_bound(name, bound, hud):
     env = BOXES[name]
     W, H_ = fitted_size(env, bound, RenderStyle(hud=hud))
     assert W % 2 == 0 and H_ % 2 == 0 and W <= bound[0] and H_ <= bound[1]
-    strip = hud_height(W) if hud else 0
+    strip = strip_rows(RenderStyle(hud=hud), W, H_)
+    assert strip == (hud_height(W) if hud and H_ >= 2 * hud_height(W) else 0)
     xmin, ymin, xmax, ymax = framed_box(env)
     aspect = (xmax - xmin) / (ymax - ymin)
     # the map's aspect to the rounding of its sides to even pixels
