@@ -12,6 +12,7 @@ from gymnasium.utils.env_checker import check_env
 
 from sim.envs import ENV_ID, CoverageEnv, CoverageParallelEnv
 from sim.experiments.scenario import ASSETS
+from sim.viz.frames import fitted_size
 from tests.support.gl import needs_gl
 
 SMALL = ASSETS.parent / "tests" / "data" / "small.toml"
@@ -33,7 +34,8 @@ def test_rgb_array_frames_show_the_scene():
     env = CoverageEnv(SMALL, render_mode="rgb_array")
     env.reset(seed=0)
     frame = env.render()
-    w, h = env.engine.scenario.video.size
+    # the video's frame: A's aspect within video.size (sim.viz.frames.fitted_size)
+    w, h = fitted_size(env.engine.scenario.env, env.engine.scenario.video.size)
     assert frame.shape == (h, w, 3) and frame.dtype == np.uint8
     # the robots are drawn in their palette colours: each shows up as a patch of distinct pixels
     assert len(np.unique(frame.reshape(-1, 3), axis=0)) > 20
