@@ -18,7 +18,8 @@ import pytest
 
 from sim.cli.app import build_parser, main
 from sim.errors import RunsFailed
-from sim.experiments.run import join_recordings, simulate
+from sim.experiments.run import join_recordings, load_run, simulate
+from sim.viz.frames import fitted_size
 
 ROOT = Path(__file__).resolve().parents[2]
 SMALL = ROOT / "tests" / "data" / "small.toml"
@@ -134,7 +135,9 @@ def test_video(run_dir):
     meta, frames = _decode(run_dir / "video.mp4")
     # duration 1 s at 10 fps, speed 1: frames at t = 0, 0.1, ..., 1.0
     assert len(frames) == 11
-    assert frames.shape[1:] == (240, 320, 3)
+    # 320x240 bounds the frame, which takes A's aspect (plus the HUD strip) at even sizes
+    w, h = fitted_size(load_run(run_dir).scenario.env, (320, 240))
+    assert frames.shape[1:] == (h, w, 3) and max(w / 320, h / 240) == 1.0
     assert meta["codec"] == "h264" and meta["pix_fmt"].startswith("yuv420p")
     assert meta["fps"] == 10
     for f in frames:
@@ -155,7 +158,8 @@ def test_render_subcommand_rerenders_without_simulating(run_dir, tmp_path):
     proc = sim_cli("render", copy, "--fps", 5, "--size", "160x120")
     assert proc.returncode == 0, proc.stderr
     meta, frames = _decode(copy / "video.mp4")
-    assert len(frames) == 6 and frames.shape[1:] == (120, 160, 3) and meta["codec"] == "h264"
+    w, h = fitted_size(load_run(copy).scenario.env, (160, 120))
+    assert len(frames) == 6 and frames.shape[1:] == (h, w, 3) and meta["codec"] == "h264"
     after = {p.name: p.read_bytes() for p in copy.iterdir() if p.is_file() and p.name != "video.mp4"}
     assert after == before  # nothing else was touched (no simulation)
 
