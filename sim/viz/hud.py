@@ -247,6 +247,24 @@ class Hud:
         _blend(self.strip, mask, self.pad, left + (right - left - mask.shape[1]) // 2)
         return left
 
+    def mark_time(self, t: float, rgb=GUIDE) -> None:
+        """Mark time ``t`` on the plot with a vertical dotted line in every frame (an event, say).
+
+        Examples
+        --------
+        >>> t = np.linspace(0.0, 2.0, 21)
+        >>> hud = Hud((320, 240), 30, pixel=0.01, times=t, coverage=0.5 + 0.1 * t, max_coverage=1.0, units=None)
+        >>> before = hud.strip.copy()
+        >>> hud.mark_time(1.0, rgb=(255, 0, 0))
+        >>> col = {int(c) for c in np.argwhere((hud.strip != before).any(axis=2))[:, 1]}
+        >>> col == {math.floor(hud.plot_point(1.0, 0.5)[0])}
+        True
+        """
+        top, _, rows, _ = self.plot_box
+        col = math.floor(self.plot_point(t, self.h_range[0])[0])
+        dotted = np.arange(top + 1, top + rows - 1)
+        self.strip[dotted[dotted % 2 == 0], col] = np.asarray(rgb, dtype=np.uint8)
+
     # -- per frame -----------------------------------------------------------------------------------
 
     def lines(self, k: int) -> tuple[str, str]:
