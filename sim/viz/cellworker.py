@@ -8,7 +8,11 @@ rendering process holds a GL context and its threads, and not
 multiprocessing's spawn, which re-runs the caller's main script) in its own
 session, so Ctrl-C reaches only the rendering process, which then ends the
 worker.  Requests and results are pickles over its stdin and stdout, in
-order.  It takes ~1 s to start, hence :data:`POOL_MIN_FRAMES`.
+order.  It takes ~1 s to start, hence :data:`POOL_MIN_FRAMES`.  Requests are
+written by a thread of their own: with hundreds of robots a request and a
+result each outgrow a pipe's buffer, and a renderer that wrote its requests
+ahead itself would block on a full stdin while the worker blocks on a full
+stdout, waiting for it to read.
 
 This module imports only the geometry, :mod:`sim.viz.shapes` and
 :mod:`sim.viz.raster`, so the worker starts without loading MuJoCo or the renderer.
@@ -18,8 +22,10 @@ from __future__ import annotations
 
 import os
 import pickle
+import queue
 import subprocess
 import sys
+import threading
 from collections import deque
 from pathlib import Path
 
@@ -81,11 +87,23 @@ class ProcessGeometry:
         )
         self.fr = fr
         self.pending: deque = deque()
+        self._outbox: queue.SimpleQueue = queue.SimpleQueue()
+        self._closing = False
+        self._writer = threading.Thread(target=self._write_requests, daemon=True)
+        self._writer.start()
         self._send(("env", fr.recording.env.to_json(), fr.radii, fr.tolerance, fr.raster))
 
     def _send(self, msg) -> None:
-        pickle.dump(msg, self.proc.stdin, protocol=pickle.HIGHEST_PROTOCOL)
-        self.proc.stdin.flush()
+        self._outbox.put(msg)
+
+    def _write_requests(self) -> None:
+        """The writer thread: pickle each queued request to the worker's stdin, until ``None``."""
+        while (msg := self._outbox.get()) is not None and not self._closing:
+            try:
+                pickle.dump(msg, self.proc.stdin, protocol=pickle.HIGHEST_PROTOCOL)
+                self.proc.stdin.flush()
+            except (OSError, ValueError):
+                return  # the worker ended (receive() reports it) or its input was closed
 
     def submit(self, fr, k: int):
         """Ask the worker for the cells of recording index ``k`` (unless cached); return a handle."""
@@ -113,6 +131,12 @@ class ProcessGeometry:
 
     def shutdown(self) -> None:
         """Close the worker's input and wait for it to end (kill it after 2 s)."""
+        self._closing = True  # requests still queued are dropped
+        self._outbox.put(None)
+        self._writer.join(timeout=2)
+        if self._writer.is_alive():
+            self.proc.kill()  # the writer waits on a full pipe the worker no longer reads: free it
+            self._writer.join()
         try:
             self.proc.stdin.close()
         except OSError:

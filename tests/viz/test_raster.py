@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 import shapely
@@ -10,6 +14,8 @@ from sim.geometry import office_grid, room_points
 from sim.viz.raster import fill_outlines, region_outlines, segment_outlines
 from sim.viz.render import RenderStyle
 from tests.viz.test_render import LEVELS, REC, SIZE, Rec, _at, needs_gl
+
+ROOT = Path(__file__).resolve().parents[2]
 
 # -- the fill, without GL --------------------------------------------------------------------------
 
@@ -153,3 +159,28 @@ def test_many_robots_take_the_raster_overlays_and_the_worker_agrees():
     np.testing.assert_array_equal(remote[0], local[0])
     np.testing.assert_array_equal(remote[1], local[1])
     assert np.array_equal(frame_remote, frame_local)
+
+
+@pytest.mark.slow
+@needs_gl
+def test_the_worker_does_not_deadlock_when_requests_and_results_outgrow_the_pipes():
+    """1024 robots: 8 requests ahead are 128 kB (a pipe holds 64 kB) and each result is larger still."""
+    code = """
+import numpy as np
+from sim.experiments.bench import scale_deployment
+from sim.viz.cellworker import ProcessGeometry
+from sim.viz.render import FrameRenderer
+from tests.viz.test_render import Rec
+env, x, r = scale_deployment(256)
+rec = Rec(env, r, np.linspace(0, 0.7, 8), np.repeat(x[None], 8, axis=0) + np.linspace(0, 0.01, 8)[:, None, None])
+with FrameRenderer(rec, size=(320, 240)) as fr:
+    pool = ProcessGeometry(fr)
+    try:
+        handles = [pool.submit(fr, k) for k in range(8)]
+        print(sum(len(h.result()[1]) - 1 for h in handles))
+    finally:
+        pool.shutdown()
+"""
+    done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert int(done.stdout.split()[-1]) == 8 * 1024  # every frame's cells came back, one region per robot
