@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 import controllers
@@ -56,3 +58,19 @@ def test_the_video_greys_a_failed_robot_and_hides_one_that_has_not_joined():
     assert np.array_equal(first[jr, jc], first[jr, jc + 40]) and not np.array_equal(
         last[jr, jc], first[jr, jc]
     )
+
+
+@needs_gl
+def test_the_video_marks_each_event_on_the_live_H_plot():
+    rec = _recording()
+    with FrameRenderer(rec, size=(320, 320)) as fr:
+        marked = fr.hud.strip.copy()
+    # the oracle: the strip of the same run without events, with a dotted line drawn at each event time
+    bare = dataclasses.replace(rec, events=())
+    with FrameRenderer(bare, size=(320, 320)) as fr:
+        unmarked = fr.hud.strip.copy()
+        for e in rec.events:
+            fr.hud.mark_time(e.fired_at)
+        by_hand = fr.hud.strip.copy()
+    assert not np.array_equal(marked, unmarked)
+    assert np.array_equal(marked, by_hand)

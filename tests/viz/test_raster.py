@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 import shapely
@@ -10,6 +14,8 @@ from sim.geometry import office_grid, room_points
 from sim.viz.raster import fill_outlines, region_outlines, segment_outlines
 from sim.viz.render import RenderStyle
 from tests.viz.test_render import LEVELS, REC, SIZE, Rec, _at, needs_gl
+
+ROOT = Path(__file__).resolve().parents[2]
 
 # -- the fill, without GL --------------------------------------------------------------------------
 
@@ -110,7 +116,10 @@ def test_raster_overlays_have_the_colours_of_the_gl_ones(raster_frames):
         want = f["alpha"] * 255 * f["colors"][i, :3] + (1 - f["alpha"]) * _at(bare, fmap, xy)
         assert np.abs(_at(img, fmap, xy) - want).max() <= LEVELS
     # sensing circle, trail and bodies in the robot colour; the floor untouched outside the discs
-    assert np.abs(_at(img, fmap, (1.5, 0.5 - 0.3)) - 255 * f["colors"][1, :3]).max() <= LEVELS
+    # the ring's centre line, half a pixel inwards: _at rounds to the nearest pixel index, and the
+    # raster ring's chords lie up to tolerance_px inside the true circle
+    half = 0.5 / (fmap(np.array([1.0, 0.0]))[0] - fmap(np.array([0.0, 0.0]))[0])
+    assert np.abs(_at(img, fmap, (1.5, 0.5 - 0.3 + half)) - 255 * f["colors"][1, :3]).max() <= LEVELS
     assert np.abs(_at(img, fmap, (0.45, 0.5)) - 255 * f["colors"][0, :3]).max() <= LEVELS
     assert np.abs(_at(img, fmap, REC.positions[10, 1]) - 255 * f["colors"][1, :3]).max() <= LEVELS
     assert np.abs(_at(img, fmap, (1.1, 0.1)) - _at(bare, fmap, (1.1, 0.1))).max() <= 1
@@ -150,3 +159,28 @@ def test_many_robots_take_the_raster_overlays_and_the_worker_agrees():
     np.testing.assert_array_equal(remote[0], local[0])
     np.testing.assert_array_equal(remote[1], local[1])
     assert np.array_equal(frame_remote, frame_local)
+
+
+@pytest.mark.slow
+@needs_gl
+def test_the_worker_does_not_deadlock_when_requests_and_results_outgrow_the_pipes():
+    """1024 robots: 8 requests ahead are 128 kB (a pipe holds 64 kB) and each result is larger still."""
+    code = """
+import numpy as np
+from sim.experiments.bench import scale_deployment
+from sim.viz.cellworker import ProcessGeometry
+from sim.viz.render import FrameRenderer
+from tests.viz.test_render import Rec
+env, x, r = scale_deployment(256)
+rec = Rec(env, r, np.linspace(0, 0.7, 8), np.repeat(x[None], 8, axis=0) + np.linspace(0, 0.01, 8)[:, None, None])
+with FrameRenderer(rec, size=(320, 240)) as fr:
+    pool = ProcessGeometry(fr)
+    try:
+        handles = [pool.submit(fr, k) for k in range(8)]
+        print(sum(len(h.result()[1]) - 1 for h in handles))
+    finally:
+        pool.shutdown()
+"""
+    done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert int(done.stdout.split()[-1]) == 8 * 1024  # every frame's cells came back, one region per robot
