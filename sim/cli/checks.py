@@ -31,10 +31,11 @@ def add_commands(sub) -> None:
 
     b = sub.add_parser(
         "bench",
-        help="benchmarks: geometry | control | world | scale | render | all",
+        help="benchmarks: geometry | control | world | scale | walls | render | all",
         description="Time the hot paths (medians over repeats) and print one row per measurement.  "
         "'scale' times a control step and H on office grids of 4 to 256 rooms (16 to 1024 robots).  "
-        "'all' runs geometry, control, world and scale.",
+        "'walls' builds the walls of 16,000- and 20,000-vertex plans (seconds, peak RSS).  "
+        "'all' runs geometry, control, world, scale and walls.",
     )
     b.add_argument("suite", choices=[*bench.SUITES, "render", "all"], help="which suite to run")
     b.add_argument(

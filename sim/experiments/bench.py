@@ -26,6 +26,7 @@ import controllers
 from controllers.base import local_views
 from controllers.visibility_power import VisibilityPowerController
 from sim.errors import InvalidParameter
+from sim.experiments.wallbench import bench_walls
 from sim.geometry.buildings import office_grid, room_points
 from sim.geometry.environment import Environment
 from sim.geometry.geodesic import geodesic_cells, geodesic_discs, reflex_graph, union_boundary_arcs
@@ -51,7 +52,7 @@ __all__ = [
     "scale_deployment",
 ]
 
-SUITES = ("geometry", "control", "world", "scale")
+SUITES = ("geometry", "control", "world", "scale", "walls")
 """The suites defined here, in the order ``bench all`` runs them."""
 
 
@@ -415,6 +416,8 @@ def run_suite(name: str, repeats: int = 20) -> list[dict]:
         return bench_world()
     if name == "scale":
         return bench_scale(max(3, repeats // 4))
+    if name == "walls":
+        return bench_walls()
     raise InvalidParameter("bench", "suite", f"must be one of {', '.join(SUITES)}, got {name!r}")
 
 

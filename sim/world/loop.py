@@ -11,11 +11,14 @@ One control step (:meth:`World.step`), every ``ctrl_dt`` seconds:
 4. call the controller on each view, u_i = controller(view_i);
 5. write u_i as the ctrl of robot i's two velocity actuators;
 6. step the physics ``n_substeps = ctrl_dt / sim_dt`` times;
-   after each of them, point robots (``contact = "point"``, the default) that a
-   wall contact let pass ∂A by its penetration depth are put back on ∂A, at the
-   nearest point (:func:`hold_on_boundary`), their motion out of A stopped: the
-   walls are hard for x_i, as A is closed, and a robot is never more than one
-   physics step's travel past ∂A.
+   after each of them, every robot's move in that physics step is checked
+   against the walls along its whole length and clipped there
+   (:mod:`sim.world.walls`, the rule of the kinematic rollout): point robots
+   (``contact = "point"``, the default) that a wall contact let pass ∂A by its
+   penetration depth are put back on ∂A, at the nearest point
+   (:func:`hold_on_boundary`), and a move that would pass through a wall or a
+   pinch at any speed stops at the wall and slides along it; the motion out of
+   A is stopped.  The walls are hard for x_i, as A is closed.
 
 Nothing draws or sleeps.  The controller's velocity is exactly what the law
 gives; the walls keep the robots in A through contacts.  A point robot on ∂A
@@ -38,6 +41,7 @@ range-limited visibility power diagram; plus C_max and every MuJoCo warning
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -55,6 +59,7 @@ from sim.io import atomic_write_text
 from sim.world.mjcf import DEFAULT_OPTIONS, MJCFOptions, build, check_robots, resolved
 from sim.world.raycast import RaySensor
 from sim.world.recording import FiredEvent, Recording
+from sim.world.walls import WallGuard
 
 __all__ = [
     "HOLD_SLACK",
@@ -127,7 +132,7 @@ def _sweepable(env: Environment, point) -> bool:
     """Whether the visibility sweep resolves ``point`` (a point of A on, or next to, ∂A)."""
     try:
         visibility(env, point)
-    except InvalidInput:
+    except (InvalidInput, ZeroDivisionError):  # the sweep divides by zero one ulp from a pinch
         return False
     return True
 
@@ -346,7 +351,16 @@ class World:
         self.n = len(x)
         self.xml = build(env, x, r, options=options)
         self._body_radius = resolved(env, options, x).robot_radius
-        self.model = mujoco.MjModel.from_xml_string(self.xml)
+        self._guard = WallGuard(
+            env, options.contact, self._body_radius, functools.partial(hold_on_boundary, env)
+        )
+        try:
+            self.model = mujoco.MjModel.from_xml_string(self.xml)
+        except ValueError as e:  # MuJoCo's compiler: a multi-line "Error: ... Element ..." message
+            lines = [ln.strip() for ln in str(e).splitlines() if ln.strip()]
+            raise WorldError(
+                f"MuJoCo cannot compile the world of {env.name!r}: {'; '.join(lines[:2])}"
+            ) from None
         self.data = mujoco.MjData(self.model)
         m = self.model
         # element ids, looked up once
@@ -503,15 +517,24 @@ class World:
         t2 = time.perf_counter()
         self.data.ctrl[self._act] = u
         before = [w.number for w in self.data.warning]
-        hold = self.options.contact == "point"
         for _ in range(self.config.n_substeps):
+            start = self.positions
             mujoco.mj_step(self.model, self.data)
-            if hold:
-                self._hold_point_robots()
+            self._hold_walls(start)
         t3 = time.perf_counter()
         for k, w in enumerate(self.data.warning):
             if w.number > before[k]:
                 self._first_warning.setdefault(mujoco.mjtWarning(k).name, self.time)
+        bad = int(mujoco.mjtWarning.mjWARN_BADQACC)
+        if self.data.warning[bad].number > before[bad]:
+            # MuJoCo resets the state (time included) when an acceleration passes 1e10: going on would
+            # record a restarted run as if it went on
+            raise WorldError(
+                f"MuJoCo reset the simulation of {self.env.name!r} in the control step from "
+                f"t = {self.steps * self.config.ctrl_dt:.6g} s: an acceleration passed its limit 1e10 "
+                f"(kv · speed / mass = {self.options.kv:.3g} · {float(np.abs(u).max()):.3g} / "
+                f"{self.options.robot_mass:.3g}); lower the speed or kv"
+            )
         self.steps += 1
         tm = self.timing
         tm.sense += t1 - t0
@@ -552,27 +575,16 @@ class World:
             u[i] = ui
         return u
 
-    def _hold_point_robots(self) -> None:
-        """Put every robot that a contact let pass ∂A back on ∂A (see :func:`hold_on_boundary`).
+    def _hold_walls(self, start: np.ndarray) -> None:
+        """Clip every robot's last physics step at the walls (:class:`sim.world.walls.WallGuard`).
 
-        A robot farther out than the walls reach (margin + thickness) broke through them; it is left
-        where it is, for the next step's check to report.
+        A robot held on a wall keeps its velocity along it and loses the part out of it, as a hard
+        wall would.
         """
-        x = self.positions
-        outside = ~shapely.intersects_xy(self.env.polygon, x[:, 0], x[:, 1])  # one call for all robots
-        if not outside.any():
-            return
-        res = resolved(self.env, self.options)
-        reach = res.margin + res.thickness
-        for i in np.flatnonzero(outside):
-            p = x[i]
-            if np.isfinite(p).all() and self.env.boundary_distance(p) <= reach:
-                q = hold_on_boundary(self.env, p)
-                self.data.qpos[self._qadr[i]] = q
-                # and, as a hard wall would, stop its motion out of A (the tangential part is kept)
-                out = (p - q) / math.hypot(*(p - q))
-                v = self.data.qvel[self._vadr[i]]
-                self.data.qvel[self._vadr[i]] = v - max(0.0, float(v @ out)) * out
+        for i, q, out in self._guard.clip(start, self.positions):
+            self.data.qpos[self._qadr[i]] = q
+            v = self.data.qvel[self._vadr[i]]
+            self.data.qvel[self._vadr[i]] = v - max(0.0, float(v @ out)) * out
 
     @property
     def body_radius(self) -> float:
