@@ -4,6 +4,7 @@
 ``sweep``          the angular sweep of a visibility polygon (eq. 3)
 ``clip``           a star-shaped ring clipped to a disc: C = VP ∩ B (Def. 2)
 ``exposed``        the exposed boundary of ∪ C_i: H (eq. 2), its gradient (eq. 29)
+``exclusive``      the boundary of D \\ ∪ C_j: what one disc alone adds to H
 ``power_cells``    the range-limited visibility power cells (eq. 10)
 ``source_arcs``    the boundary arcs of a union of geodesic source discs
 ``primitives``     point in ring, turn angles, crossings shared by the others
@@ -18,6 +19,7 @@ True
 """
 
 from sim.geometry.kernels.clip import clip_ring_disc
+from sim.geometry.kernels.exclusive import exclusive_pieces, uniform_exclusive_area
 from sim.geometry.kernels.exposed import exposed_one, uniform_gradient, uniform_union_area
 from sim.geometry.kernels.power_cells import cell_one, cells_all
 from sim.geometry.kernels.primitives import in_polygon
@@ -28,11 +30,13 @@ __all__ = [
     "cell_one",
     "cells_all",
     "clip_ring_disc",
+    "exclusive_pieces",
     "exposed_one",
     "in_closed_domain",
     "in_polygon",
     "source_arcs",
     "sweep",
+    "uniform_exclusive_area",
     "uniform_gradient",
     "uniform_union_area",
 ]

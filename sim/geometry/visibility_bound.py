@@ -1,0 +1,176 @@
+"""What a robot can certify about a move from what it sees: a map-free visibility bound and exclusive areas.
+
+The bound
+---------
+Robot i at x sees VP(x) (eq. 3), a polygon whose edges are walls of ∂A or
+frontiers.  For a point y of VP(x), let VP_x(y) be the visibility polygon of y
+*inside the polygon VP(x)*, with the frontiers treated as opaque walls
+(:func:`bounded_visibility`).  Then
+
+    VP_x(y) ⊆ VP(y).
+
+Proof: VP(x) ⊆ A (Definition 1).  If q ∈ VP_x(y), the segment [y, q] lies in
+VP(x), hence in A, so q is visible from y in A: q ∈ VP(y).  ∎
+
+Consequently C_x(y) = VP_x(y) ∩ B(y, r) ⊆ C(y) = VP(y) ∩ B(y, r) (Def. 2), and
+for any set U, |C_x(y) \\ U| ≤ |C(y) \\ U| (φ ≥ 0): a lower bound of what the
+robot would cover at y, computed from VP(x) alone, without the map of A.  The
+bound is exact for the part of C(y) that lies in VP(x) and is seen from y
+through VP(x); it misses what a move would newly reveal beyond the frontiers,
+which no local data can certify (behind a frontier a wall may stand arbitrarily
+close).
+
+Exclusive areas
+---------------
+:func:`exclusive_area` is |D \\ ∪ C_j| (φ-weighted), the area that D alone
+covers among the discs C_j: exact, with true arcs (Green's theorem over the
+boundary pieces of :func:`sim.geometry.kernels.exclusive_pieces`).  For a
+robot, H(X) − H(X without i) = |C_i \\ ∪_{j≠i} C_j|, its contribution; moving
+robot i alone from x to y changes H by |C(y) \\ U| − |C(x) \\ U| with U the
+others' union, so |C_x(y) \\ U| − |C(x) \\ U| ≥ 0 certifies that the move does
+not lower H.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from sim.errors import InvalidInput
+from sim.geometry.constants import FRONTIER, LENGTH_TOL
+from sim.geometry.densities import Density, arcs_integral, segments_integral
+from sim.geometry.kernels import exclusive_pieces, in_closed_domain, sweep, uniform_exclusive_area
+from sim.geometry.union import Packed
+from sim.geometry.visibility import Visibility
+
+__all__ = ["bounded_visibility", "exclusive_area", "exclusive_boundary", "exit_parameter", "ring_arrays"]
+
+
+@numba.njit(cache=True)
+def exit_parameter(V, px, py, dx, dy):
+    """The least t > 0 at which p + t·d meets an edge of the ring V (inf if none).
+
+    Edges through p itself (a point on ∂A is a vertex of its VP) are met at t ≈ 0 and ignored.
+
+    Examples
+    --------
+    >>> square = np.array([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)])
+    >>> float(exit_parameter(square, 0.5, 0.5, 2.0, 0.0))
+    0.25
+    """
+    best = np.inf
+    k = V.shape[0]
+    for s in range(k):
+        ax = V[s, 0]
+        ay = V[s, 1]
+        ex = V[(s + 1) % k, 0] - ax
+        ey = V[(s + 1) % k, 1] - ay
+        den = dx * ey - dy * ex
+        if den == 0.0:
+            continue
+        wx = ax - px
+        wy = ay - py
+        t = (wx * ey - wy * ex) / den
+        u = (wx * dy - wy * dx) / den
+        if 0.0 <= u <= 1.0 and 1e-12 < t < best:
+            best = t
+    return best
+
+
+def ring_arrays(vis: Visibility):
+    """(vertices, next, previous, on-boundary tolerance) of VP's ring, the form the sweep takes."""
+    v = np.ascontiguousarray(vis.vertices, dtype=float)
+    k = len(v)
+    idx = np.arange(k)
+    span = float(np.ptp(v, axis=0).max()) if k else 0.0
+    # the tolerance the sweep uses for a domain (sim.geometry.visibility): 1e-14 of its scale
+    tol = 1e-14 * (float(np.abs(v).max()) + span)
+    return v, (idx + 1) % k, (idx - 1) % k, tol
+
+
+def bounded_visibility(vis: Visibility, target, arrays=None) -> Visibility:
+    """VP_x(y): the visibility polygon of ``target`` inside the polygon ``vis``, frontiers opaque.
+
+    A subset of the true VP(target) (see the module notes), computed without the map.
+    Pieces on an edge of ``vis`` keep its label (a wall of ∂A, or ``FRONTIER``);
+    the new radial pieces from ``target`` are frontiers.  ``arrays`` is
+    :func:`ring_arrays` of ``vis``, when already computed.
+
+    Raises
+    ------
+    sim.errors.InvalidInput
+        ``target`` is not in the closed polygon ``vis``.
+
+    Examples
+    --------
+    >>> from sim.geometry.environment import Environment
+    >>> from sim.geometry.visibility import visibility
+    >>> env = Environment([(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)])
+    >>> here = visibility(env, (1.5, 0.5))  # sees the lower arm and part of the upper one
+    >>> bound = bounded_visibility(here, (0.5, 0.5))
+    >>> bound.area, visibility(env, (0.5, 0.5)).area  # VP_x(y) ⊆ VP(y)
+    (2.5, 3.0)
+    """
+    v, nxt, prv, tol = arrays if arrays is not None else ring_arrays(vis)
+    x, y = (float(c) for c in target)
+    if not (math.isfinite(x) and math.isfinite(y)) or not in_closed_domain(x, y, v, nxt, tol):
+        raise InvalidInput(f"point ({x!r}, {y!r}) is outside the visibility polygon of {vis.point.tolist()}")
+    pts, labels, first_v, last_v = sweep(x, y, v, nxt, prv, tol)
+    if len(pts) < 3:
+        raise InvalidInput(f"visibility of point ({x!r}, {y!r}) inside a visibility polygon is degenerate")
+    lab = np.where(labels >= 0, vis.labels[np.maximum(labels, 0)], FRONTIER)
+    p = np.array([x, y])
+    boundary = None
+    if first_v >= 0:
+        t_out = v[first_v] - p
+        t_in = v[last_v] - p
+        boundary = (t_out / math.hypot(*t_out), t_in / math.hypot(*t_in))
+    return Visibility(p, pts, lab.astype(np.int64), boundary)
+
+
+def exclusive_area(packed: Packed, d: int, others, scale: float, density: Density | None = None):
+    """(|C_d \\ ∪_{j ∈ others} C_j|, number of its boundary pieces), φ-weighted; exact arcs.
+
+    ``packed`` holds the discs (:func:`sim.geometry.union.pack`); ``d`` and ``others``
+    index into it.  ``scale`` is a length of the order of diam(A) (the side tests step
+    ``LENGTH_TOL``·scale off each piece).  With ``density=None`` the area is in units
+    of length² (not a fraction of |A|).  No pieces means the region is empty: D lies
+    inside the union of the others.
+
+    Examples
+    --------
+    >>> from sim.geometry.environment import Environment
+    >>> from sim.geometry.union import pack
+    >>> from sim.geometry.visibility import visibility
+    >>> env = Environment([(0, 0), (4, 0), (4, 4), (0, 4)])
+    >>> p = pack([visibility(env, (2.0, 2.0)), visibility(env, (2.5, 2.0))], [1.0, 0.4])
+    >>> area, pieces = exclusive_area(p, 0, [1], env.diameter)
+    >>> round(area, 12) == round(math.pi * (1.0 - 0.16), 12), pieces  # the small disc lies inside
+    (True, 2)
+    >>> exclusive_area(p, 1, [0], env.diameter)
+    (0.0, 0)
+    """
+    nbs = np.asarray(others, dtype=np.int64).reshape(-1)
+    p = packed
+    eps = LENGTH_TOL * scale
+    if density is None:
+        area, pieces = uniform_exclusive_area(
+            d, nbs, p.cx, p.cy, p.cr, p.V, p.L, p.vstart, eps, p.cx[d], p.cy[d]
+        )
+        return float(area), int(pieces)
+    seg, arcs = exclusive_pieces(d, nbs, p.cx, p.cy, p.cr, p.V, p.L, p.vstart, eps)
+    total = segments_integral(density, seg[:, 0], seg[:, 1]) if len(seg) else 0.0
+    for row in arcs:
+        j = int(row[0])
+        total += row[3] * arcs_integral(density, (p.cx[j], p.cy[j]), p.cr[j], row[None, 1:3])
+    return float(total), len(seg) + len(arcs)
+
+
+def exclusive_boundary(packed: Packed, d: int, others, scale: float):
+    """The boundary of C_d \\ ∪_{j ∈ others} C_j: (segments (s, 2, 2), arcs (a, 4)) as in
+    :func:`sim.geometry.kernels.exclusive_pieces` (arc rows: circle index, θ0, θ1, sign)."""
+    nbs = np.asarray(others, dtype=np.int64).reshape(-1)
+    p = packed
+    return exclusive_pieces(d, nbs, p.cx, p.cy, p.cr, p.V, p.L, p.vstart, LENGTH_TOL * scale)
