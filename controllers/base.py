@@ -38,6 +38,7 @@ __all__ = [
     "project_at_boundary",
     "require_map",
     "validate_robots",
+    "view_reach",
 ]
 
 
@@ -55,7 +56,8 @@ class LocalView:
     visibility : Visibility
         Its own visibility polygon VP_i with frontiers (what its camera sees).
     neighbour_ids : tuple of int
-        Robots j ≠ i with ‖x_j − x_i‖ ≤ r_i + R_max (the set B_c^i of eq. 12).
+        Robots j ≠ i with ‖x_j − x_i‖ ≤ r_i + R_max (the set B_c^i of eq. 12), or
+        ≤ r_i + R_max + ``reach`` when the view reaches farther.
     neighbour_positions : ndarray, shape (k, 2)
     neighbour_radii : ndarray, shape (k,)
     neighbour_visibility : tuple of Visibility
@@ -76,6 +78,15 @@ class LocalView:
         needs it, such as the line search of
         :class:`controllers.visibility_power.VisibilityPowerController`, then
         refuses the view).
+    clock : int or None
+        The number of control periods elapsed, a clock the robots share (the
+        turn-taking of the line search draws its priorities from it); ``None``
+        when the caller did not say.
+    reach : float
+        How far beyond eq. (12) the view reaches: ``neighbour_ids`` are the robots
+        j with ‖x_j − x_i‖ ≤ r_i + R_max + reach.  Eq. (12) alone is ``reach = 0``;
+        a law that lets robots move in the same period needs the robots that can
+        meet C_i within one step of each (see :func:`view_reach`).
 
     Whether x_i lies on ∂A, and the tangent there (eqs. 30-31), is read from
     the robot's own visibility polygon: a robot on ∂A is a vertex of VP_i,
@@ -95,6 +106,8 @@ class LocalView:
     area: float
     density: Density | None = None
     period: float | None = None
+    clock: int | None = None
+    reach: float = 0.0
 
 
 class Controller(Protocol):
@@ -125,10 +138,14 @@ def local_view(
     density: Density | None = None,
     visibilities: Sequence[Visibility] | None = None,
     period: float | None = None,
+    clock: int | None = None,
+    reach: float = 0.0,
 ) -> LocalView:
     """Robot i's local view, built from the global state by the world (never by a controller).
 
-    ``period`` is the control period over which the world holds u_i (``None``: not given).
+    ``period`` is the control period over which the world holds u_i (``None``: not given),
+    ``clock`` the number of periods elapsed, and ``reach`` how far beyond r_i + R_max
+    (eq. 12) the robot hears its neighbours (:func:`view_reach`).
 
     Examples
     --------
@@ -140,7 +157,8 @@ def local_view(
     x = np.asarray(positions, dtype=float)
     r = effective_radii(env, radii)
     d = np.hypot(*(x - x[i]).T)
-    return _view(env, x, r, i, d, density, visibilities, _check_period(period))
+    extra = (_check_period(period), _check_clock(clock), _check_reach(reach))
+    return _view(env, x, r, i, d, density, visibilities, *extra)
 
 
 def _check_period(period) -> float | None:
@@ -155,9 +173,23 @@ def _check_period(period) -> float | None:
     return float(period)
 
 
-def _view(env, x, r, i, d, density, visibilities, period=None) -> LocalView:
+def _check_clock(clock) -> int | None:
+    if clock is None:
+        return None
+    if isinstance(clock, bool) or not isinstance(clock, numbers.Integral) or clock < 0:
+        raise InvalidParameter("local view", "clock", f"must be a whole number >= 0 or None, got {clock!r}")
+    return int(clock)
+
+
+def _check_reach(reach) -> float:
+    if isinstance(reach, bool) or not isinstance(reach, numbers.Real) or not (0 <= reach < math.inf):
+        raise InvalidParameter("local view", "reach", f"must be a finite length >= 0, got {reach!r}")
+    return float(reach)
+
+
+def _view(env, x, r, i, d, density, visibilities, period=None, clock=None, reach=0.0) -> LocalView:
     r_max = float(r.max())
-    mask = d <= r[i] + r_max
+    mask = d <= r[i] + r_max + reach
     mask[i] = False
     nb = np.flatnonzero(mask)
 
@@ -178,18 +210,38 @@ def _view(env, x, r, i, d, density, visibilities, period=None) -> LocalView:
         area=env.area,
         density=density,
         period=period,
+        clock=clock,
+        reach=reach,
     )
 
 
-def local_views(env, positions, radii, density=None, visibilities=None, period=None) -> list[LocalView]:
-    """All n local views, sharing one visibility computation per robot (``period`` as in :func:`local_view`)."""
-    period = _check_period(period)
+def local_views(
+    env, positions, radii, density=None, visibilities=None, period=None, clock=None, reach=0.0
+) -> list[LocalView]:
+    """All n local views, sharing one visibility computation per robot (the rest as in :func:`local_view`)."""
+    extra = (_check_period(period), _check_clock(clock), _check_reach(reach))
     x, r = validate_robots(env, positions, radii)
     r = effective_radii(env, r)
     density = as_density(env, density)
     vis = visibilities if visibilities is not None else [visibility(env, p) for p in x]
     d = np.hypot(x[:, None, 0] - x[None, :, 0], x[:, None, 1] - x[None, :, 1])
-    return [_view(env, x, r, i, d[i], density, vis, period) for i in range(len(x))]
+    return [_view(env, x, r, i, d[i], density, vis, *extra) for i in range(len(x))]
+
+
+def view_reach(controller, period: float, r_max: float) -> float:
+    """How far beyond eq. (12) ``controller`` needs each robot to hear (0 for a law that does not say).
+
+    A law that lets neighbours move in the same control period states it by a method
+    ``communication_reach(period, r_max)`` (``r_max``: R_max, the largest effective
+    radius); the world and the rollout build the views with it.
+
+    Examples
+    --------
+    >>> view_reach(lambda view: np.zeros(2), 0.05, 1.0)
+    0.0
+    """
+    need = getattr(controller, "communication_reach", None)
+    return 0.0 if need is None else _check_reach(need(period, r_max))
 
 
 def limit_speed(u: np.ndarray, gain: float, max_speed: float) -> np.ndarray:

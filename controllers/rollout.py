@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from controllers.base import local_views, validate_robots
+from controllers.base import effective_radii, local_views, validate_robots, view_reach
 from sim.errors import InvalidParameter
 from sim.geometry.environment import Environment
 from sim.geometry.union import Density, coverage
@@ -109,8 +109,9 @@ def rollout(
     vis = [visibility(env, p) for p in x]
     xs = [x.copy()]
     hs = [coverage(env, x, r, density, vis)]
-    for _ in range(steps):
-        views = local_views(env, x, r, density, visibilities=vis, period=dt)
+    reach = view_reach(controller, dt, float(effective_radii(env, r).max()))
+    for k in range(steps):
+        views = local_views(env, x, r, density, visibilities=vis, period=dt, clock=k, reach=reach)
         u = np.array([controller(v) for v in views]).reshape(-1, 2)
         step = dt * u
         x = np.array([clip_step(env, xi, si) for xi, si in zip(x, step, strict=True)])

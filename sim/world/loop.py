@@ -8,7 +8,12 @@ One control step (:meth:`World.step`), every ``ctrl_dt`` seconds:
 3. build robot i's local view (``controllers.base.local_view``): its own VP
    and the positions, radii and VPs of the robots in its communication disc;
 4. call the controller on each view, u_i = controller(view_i);
-5. write u_i as the ctrl of robot i's two velocity actuators;
+5. write u_i as the ctrl of robot i's two velocity actuators, and as its joint
+   velocity, so that the robot moves at u_i from the start of the period (a
+   velocity actuator alone would spend the first physics step at the old
+   velocity, moving the robot by sim_dt·(u_prev − u_i) off the step the law
+   planned: eq. (1) sampled, x ← x + ctrl_dt·u_i, is what the laws and their
+   step checks assume);
 6. step the physics ``n_substeps = ctrl_dt / sim_dt`` times.
 
 Nothing draws or sleeps.  The controller's velocity is exactly what the law
@@ -34,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from controllers.base import local_view
+from controllers.base import effective_radii, local_view, view_reach
 from sim.errors import InvalidParameter, InvalidRobots, WorldError
 from sim.geometry import Density, Environment, cells, coverage, max_coverage
 from sim.geometry.visibility import visibility
@@ -245,6 +250,8 @@ class World:
         rng = np.random.default_rng(config.seed)
         self._phase = rng.uniform(0.0, 2.0 * math.pi / config.rays, size=self.n)
         self._vis_cache = None  # (positions, analytic VPs) of the last analytic sensing
+        # how far beyond eq. (12) the robots hear, as the law asks
+        self._reach = view_reach(controller, config.ctrl_dt, float(effective_radii(env, r).max()))
         self.timing = StepTiming()
         self._first_warning: dict = {}
         self.reset()
@@ -338,7 +345,9 @@ class World:
         u = np.empty((self.n, 2))
         density = self.config.density
         for i in range(self.n):
-            view = local_view(self.env, x, self.radii, i, density, vis, period=self.config.ctrl_dt)
+            view = local_view(
+                self.env, x, self.radii, i, density, vis, self.config.ctrl_dt, self.steps, self._reach
+            )
             ui = np.asarray(self.controller(view), dtype=float)
             if ui.shape != (2,) or not np.isfinite(ui).all():
                 raise WorldError(
@@ -348,6 +357,7 @@ class World:
             u[i] = ui
         t2 = time.perf_counter()
         self.data.ctrl[self._act] = u
+        self.data.qvel[self._vadr] = u  # the robot moves at u from the start of the period (step 5)
         before = [w.number for w in self.data.warning]
         for _ in range(self.config.n_substeps):
             mujoco.mj_step(self.model, self.data)
@@ -373,11 +383,13 @@ class World:
         cs = cells(self.env, x, self.radii, vis)
         return h, np.array([c.area for c in cs]), tuple(tuple(int(j) for j in c.neighbours) for c in cs)
 
-    def run(self, duration: float, progress=None) -> Recording:
+    def run(self, duration: float, progress=None, stop=None) -> Recording:
         """Run for ``duration`` simulated seconds from the current state; return the recording.
 
         ``duration`` is rounded to a whole number of control steps.  ``progress``,
         if given, is called as ``progress(step, total)`` after every control step.
+        ``stop``, if given, is called as ``stop(world)`` after every control step; when
+        it returns true the run records that state and ends early.
         """
         if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration >= 0):
             raise InvalidParameter(f"duration must be a non-negative number of seconds, got {duration!r}")
@@ -398,10 +410,13 @@ class World:
         record()
         for s in range(1, total + 1):
             self.step()
-            if s % self.config.record_every == 0 or s == total:
+            done = stop is not None and bool(stop(self))
+            if s % self.config.record_every == 0 or s == total or done:
                 record()
             if progress is not None:
                 progress(s, total)
+            if done:
+                break
         return Recording(
             env=self.env,
             radii=self.radii.copy(),
