@@ -50,11 +50,11 @@ def make(kind: str, params: dict | None = None):
     Examples
     --------
     >>> make("visibility-power", {"gain": 2.0})
-    VisibilityPowerController(gain=2.0, max_speed=0.2, max_turn_rate=0.1, unlimited=False, line_search=False, max_halvings=8, slide=True)
+    VisibilityPowerController(gain=2.0, max_speed=0.2, max_turn_rate=0.1, unlimited=False, line_search=False, max_halvings=8, slide=True, escape=True, take_turns=True, max_step=0.25)
     >>> make("visibility-power", {"gian": 2.0})
     Traceback (most recent call last):
     ...
-    sim.errors.InvalidParameter: controller 'visibility-power': unknown parameter 'gian'; known: gain, max_speed, max_turn_rate, unlimited, line_search, max_halvings, slide, env
+    sim.errors.InvalidParameter: controller 'visibility-power': unknown parameter 'gian'; known: gain, max_speed, max_turn_rate, unlimited, line_search, max_halvings, slide, escape, take_turns, max_step
     """
     cls = controller_class(kind)
     params = dict(params or {})

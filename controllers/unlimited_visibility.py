@@ -93,7 +93,11 @@ class UnlimitedVisibilityController:
         check_gains(name, self.gain, self.max_speed)
         try:
             law = VisibilityPowerController(
-                gain=self.gain, max_speed=self.max_speed, max_turn_rate=self.max_turn_rate, unlimited=True
+                gain=self.gain,
+                max_speed=self.max_speed,
+                max_turn_rate=self.max_turn_rate,
+                unlimited=True,
+                escape=False,  # the baseline is Lu et al.'s law as published
             )
         except InvalidParameter as exc:
             if exc.key is None:

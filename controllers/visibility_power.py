@@ -27,41 +27,50 @@ Sampled steps and the line search
 Theorem 1 holds for the continuous flow.  A world that holds u_i for a control
 period τ can step over a kink of H (a frontier of VP_i sweeping a wall as x_i
 crosses the extension of a wall edge through a reflex vertex) and lose coverage.
-With ``line_search=True`` robot i checks its own step before taking it: with its
-neighbours held where they are, it compares its local objective (the coverage of
-{i} ∪ the neighbours whose discs can meet C_i before or after the step, exact
-arcs) at the end of the step x_i → x_i + τ·u_i (stopped on ∂A as
-:func:`controllers.rollout.clip_step` stops it) with its value now, and halves
-the step until the objective does not fall.  This needs the map, for
-VP(x_i + τ·u_i), and τ, from :attr:`controllers.base.LocalView.period`.
-A robot that has converged onto a kink (every step along u_i, however short,
-crosses it into falling H) would stop there for good; with ``slide=True`` it
-then moves along the kink instead, as the continuous flow does (the part of
-∂H/∂x_i normal to the jump of the gradient across the kink), under the same
-check.
+With ``line_search=True`` robot i checks its own step before taking it, from its
+local view alone (no map, Remark 3): it bounds from below what it would cover at
+the end of the step by the visibility of that point inside its own VP_i
+(frontiers opaque, a subset of the true VP), and takes the step only when this
+certified lower bound of its contribution does not fall below its contribution
+now; otherwise it halves the step.  With ``take_turns`` (the default) a robot
+also waits while a neighbour of higher priority might move within reach of its
+disc, so that the robots that move in one period are far enough apart for
+their certified gains to add up: H(t) does not fall between control periods of
+the kinematic model x ← x + τ·u.  The proofs, and what they leave out, are in
+:mod:`controllers.local_check`.  A robot that has converged onto a kink (every
+step along u_i, however short, crosses it into a falling bound) would stop
+there for good; with ``slide=True`` it then moves along the kink instead, as
+the continuous flow does (the part of ∂H/∂x_i normal to the jump of the
+gradient across the kink), under the same check.
 
-Assumptions of the check: (i) the neighbours stay put during the period; they
-move simultaneously, so H can still fall a little; (ii) every disc that C_i can
-meet after the step belongs to a robot of B_c^i.  A robot j outside B_c^i is
-farther than r_i + R_max, so its disc can meet the new C_i only if the step
-τ·|u_i| exceeds R_max − r_j: (ii) always holds for unlimited sensors, but not for
-a robot j of the largest radius whose disc is (nearly) tangent to C_i, which is
-exactly on the edge of B_c^i; the check then misses a lens of width at most
-τ·|u_i|.  (iii) The old position is scored with the VP_i the robot senses and
-the candidate with the map's, so with ray-cast sensing the comparison carries
-the sensing error.
+With ``escape=True`` a robot that contributes nothing (an empty cell, or a disc
+inside the union of its neighbours' discs: then its gradient is zero and the
+paper's law leaves it idle) moves toward the uncovered area it can see until it
+contributes; such a move cannot lower H (:mod:`controllers.local_check`).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from controllers.base import LocalView, check_gains, limit_speed, local_views, project_at_boundary
-from controllers.rollout import clip_step
+from controllers.local_check import (
+    ascent_direction,
+    certified_step,
+    clip_to_view,
+    contribution,
+    escape_direction,
+    must_wait,
+    neighbourhood,
+    round_off,
+    scaled_to,
+    step_cap,
+)
 from sim.errors import InvalidParameter
 from sim.geometry.arcs import GAUSS16, arc_panels
 from sim.geometry.constants import FRONTIER, KINK_TURN, LENGTH_TOL
@@ -123,6 +132,16 @@ def arc_term(ex: Exposed, density: Density | None, area: float) -> np.ndarray:
         phi = density(ex.center[0] + r * np.cos(th), ex.center[1] + r * np.sin(th))
         total += r * np.array([np.sum(w * phi * np.cos(th)), np.sum(w * phi * np.sin(th))])
     return total
+
+
+def _negligible(g: np.ndarray, view: LocalView) -> bool:
+    """Is ∂H/∂x_i round-off?  Below 1e-9 of 2r_i/|A| (the pull of half a disc standing out).
+
+    The exposed pieces of a disc inside the union of its neighbours' are empty up to slivers
+    of round-off, which leave such a residue; whether the robot contributes anything is then
+    decided by its exclusive area (:func:`controllers.local_check.contribution`).
+    """
+    return math.hypot(*g) <= 1e-9 * 2.0 * min(view.radius, view.r_inf) / view.area
 
 
 def _reflex_of(ex: Exposed, keep: np.ndarray, view: LocalView) -> np.ndarray:
@@ -304,22 +323,38 @@ class VisibilityPowerController:
     unlimited : bool
         Treat every sensor as unlimited: eq. (34), the Lu et al. (2011) case.
     line_search : bool
-        Check the sampled step before taking it (see the module notes): if
-        robot i's exact local objective :func:`local_step_gain` falls over the
-        step x_i → x_i + period·u_i (neighbours held fixed), halve u_i, up to
-        ``max_halvings`` times, then return 0.  Needs ``env`` and the view's
-        ``period``.  Off by default, and then u_i is exactly the plain law's.
+        Check the sampled step before taking it, on local data only (see the
+        module notes): if the certified lower bound of robot i's contribution
+        at the end of the step x_i → x_i + period·u_i falls below its
+        contribution now, halve u_i, up to ``max_halvings`` times, then return 0.
+        Needs the view's ``period`` (and its ``clock`` with ``take_turns``).
+        Off by default, and then u_i is exactly the plain law's.
     max_halvings : int
         The most halvings of the line search (the shortest step tried is
         period·|u_i| / 2**max_halvings).
     slide : bool
-        When even the shortest step along u_i lowers H_i, robot i sits on a
-        kink of H; then try, with the same halvings, the part of ∂H/∂x_i
+        When even the shortest step along u_i lowers the bound, robot i sits on
+        a kink of H; then try, with the same halvings, the part of ∂H/∂x_i
         tangent to the kink (normal to the jump of the gradient across it),
         which is how the continuous flow slides along a kink, before giving up.
-    env : Environment or None
-        The map of A; used only by the line search, to compute the visibility
-        polygon at the end of a candidate step and to stop that step on ∂A.
+    escape : bool
+        A robot that contributes nothing (its disc inside the union of its
+        neighbours' discs) moves toward the uncovered area it can see until it
+        contributes (:func:`controllers.local_check.escape_direction`).  On by
+        default: from packed starts it lifts the coverage the law reaches (a
+        depot start in a 40 m office: 29 % to 50 % of |A|; corner starts in
+        area-8 rooms: 40 % to 59-91 %), and from the spread starts of the
+        paper's studies it changes H by at most ±1.3 points; off, such a robot
+        idles as in the paper (the paper's studies set it off).
+    take_turns : bool
+        With the line search: a robot waits while a neighbour of higher priority
+        might move within reach of its disc, so that neighbours never move in
+        the same period and H cannot fall through their combined moves
+        (:mod:`controllers.local_check`).
+    max_step : float
+        With the line search, a step is at most min(period·max_speed,
+        max_step·r_i): with no speed limit, this fraction of the robot's radius
+        is what bounds a step, and so how far the robots must hear.
 
     Examples
     --------
@@ -331,11 +366,12 @@ class VisibilityPowerController:
     >>> bool(u0[0] > 0), bool(abs(u0[1]) < 1e-12)  # pushed away from the wall x = 0
     (True, True)
 
-    With the line search the map and the control period are needed:
+    The line search needs the control period, the shared clock and the wider hearing:
 
-    >>> checked = VisibilityPowerController(gain=1.0, max_speed=1.0, line_search=True, env=env)
-    >>> views = local_views(env, [(0.3, 1.0), (1.7, 1.0)], [0.5, 0.5], period=0.05)
-    >>> bool(np.array_equal(checked(views[0]), law(views[0])))  # far from any kink: no halving
+    >>> checked = VisibilityPowerController(gain=1.0, max_speed=1.0, line_search=True)
+    >>> reach = checked.communication_reach(0.05, 0.5)
+    >>> views = local_views(env, [(0.3, 1.0), (1.7, 1.0)], [0.5, 0.5], period=0.05, clock=0, reach=reach)
+    >>> bool(np.array_equal(checked(views[0]), law(views[0])))  # far apart, far from any kink
     True
     """
 
@@ -346,14 +382,16 @@ class VisibilityPowerController:
     line_search: bool = False
     max_halvings: int = 8
     slide: bool = True
-    env: Environment | None = field(default=None, compare=False, repr=False)
+    escape: bool = True
+    take_turns: bool = True
+    max_step: float = 0.25
 
     def __post_init__(self):
         name = type(self).__name__
         check_gains(name, self.gain, self.max_speed)
         if not self.max_turn_rate > 0:
             raise InvalidParameter(name, "max_turn_rate", f"must be positive, got {self.max_turn_rate!r}")
-        for key in ("line_search", "slide"):
+        for key in ("line_search", "slide", "escape", "take_turns"):
             if not isinstance(getattr(self, key), bool):
                 raise InvalidParameter(name, key, f"must be true or false, got {getattr(self, key)!r}")
         if isinstance(self.max_halvings, bool) or not isinstance(self.max_halvings, int):
@@ -363,19 +401,31 @@ class VisibilityPowerController:
             raise InvalidParameter(
                 name, "max_halvings", f"must be between 0 and 60, got {self.max_halvings!r}"
             )
-        if self.env is not None and not isinstance(self.env, Environment):
-            raise InvalidParameter(
-                name,
-                "env",
-                f"must be a sim.geometry.environment.Environment or None, got {type(self.env).__name__}",
-            )
+        if isinstance(self.max_step, bool) or not isinstance(self.max_step, int | float):
+            raise InvalidParameter(name, "max_step", f"must be a number, got {self.max_step!r}")
+        if not 0 < self.max_step <= 1:
+            raise InvalidParameter(name, "max_step", f"must be in (0, 1] (of r_i), got {self.max_step!r}")
 
     def __call__(self, view: LocalView) -> np.ndarray:
+        if self.line_search:
+            return self._checked(view)
         g, reach = self._gradient(view)
         u = self._command(view, g, reach)
+        if self.escape and _negligible(g, view):
+            return self._escape(view, neighbourhood(view, 0.0, self.unlimited), self.max_speed)
+        return u
+
+    def communication_reach(self, period: float, r_max: float) -> float:
+        """How far beyond r_i + R_max (eq. 12) each robot must hear: what one step of each can add.
+
+        A robot's check needs the neighbours whose discs can meet its disc after its own
+        step (S(R_max) more); taking turns needs those that can meet it after a step of
+        both (2·S(R_max)), with S the step cap (:func:`controllers.local_check.step_cap`).
+        """
         if not self.line_search:
-            return u
-        return self._checked(view, g, reach, u)
+            return 0.0
+        cap = step_cap(period, self.max_speed, self.max_step, r_max)
+        return 2.0 * cap if self.take_turns else cap
 
     def _gradient(self, view: LocalView):
         """(∂H/∂x_i, distance to the nearest reflex vertex robot i sees)."""
@@ -388,31 +438,108 @@ class VisibilityPowerController:
         u = project_at_boundary(view, g)
         return limit_speed(u, self.gain, min(self.max_speed, self.max_turn_rate * reach))
 
-    def _checked(self, view: LocalView, g: np.ndarray, reach: float, u: np.ndarray) -> np.ndarray:
-        """The line search: u, a shortened u, the slide along a kink, or 0 (module notes)."""
-        env = self.env
-        if env is None:
-            raise InvalidParameter(
-                f"robot {view.index}: VisibilityPowerController(line_search=True) has no map: pass env=..."
-            )
+    def _require(self, view: LocalView) -> None:
+        """The view carries what the line search needs: the period, the clock and a wide enough reach."""
+        who = f"robot {view.index}: VisibilityPowerController"
         if view.period is None:
             raise InvalidParameter(
-                f"robot {view.index}: VisibilityPowerController(line_search=True) needs the control period, "
-                "but the local view has period=None (build it with local_view(..., period=dt))"
+                f"{who}(line_search=True) needs the control period, but the local view has "
+                "period=None (build it with local_view(..., period=dt))"
             )
-        if view.area != env.area:
+        if self.take_turns and view.clock is None:
             raise InvalidParameter(
-                f"robot {view.index}: the line search's map {env.name!r} has area {env.area!r}, "
-                f"but the local view says |A| = {view.area!r}: the view is of another environment"
+                f"{who}(take_turns=True) needs the shared clock, but the local view has clock=None "
+                "(build it with local_view(..., clock=k))"
             )
+        need = self.communication_reach(view.period, view.r_max)
+        # a relative 1e-12: the same number computed twice, with R_max taken from the same radii
+        if view.reach < need * (1.0 - 1e-12):
+            raise InvalidParameter(
+                f"{who} needs to hear {need!r} beyond r_i + R_max, but the local view reaches "
+                f"{view.reach!r} (build it with local_view(..., reach=law.communication_reach(dt, r_max)))"
+            )
+
+    def _safe_ascent(self, view: LocalView, g, reach, hood, old: float, speed: float):
+        """The certified step along the best direction that loses nothing it can vouch for, or None.
+
+        A frontier that swings into the shadow reveals area the bound cannot count, so a step
+        along g can have a falling bound while H rises; :func:`controllers.local_check.ascent_direction`
+        picks the steepest direction whose certified first-order change is ≥ 0.
+        """
+        ex = _exposed(view, self.unlimited)
+        g_arc = arc_term(ex, view.density, view.area)
+        is_frontier = np.flatnonzero(ex.labels == FRONTIER)
+        fronts = np.array(
+            [
+                frontier_term(
+                    dataclasses.replace(
+                        ex, segments=ex.segments[[k]], labels=ex.labels[[k]], origin=ex.origin[[k]]
+                    ),
+                    view,
+                    view.density,
+                    view.area,
+                )
+                for k in is_frontier
+            ]
+        ).reshape(-1, 2)
+        d = ascent_direction(g, g_arc, fronts)
+        if not np.any(d):
+            return None
+        u = scaled_to(self._command(view, (g @ d) * d, reach), speed)
         if not np.any(u):
-            return u
-        found, last = self._backtrack(view, u)
-        if found is not None:
-            return found
-        if not self.slide or last is None:
+            return None
+        found, _ = certified_step(view, u, hood, old, self.max_halvings)
+        return found
+
+    def _hood_gradient(self, view: LocalView, hood):
+        """(∂H/∂x_i, distance to the nearest reflex vertex) from the check's packing (uniform φ: one pass)."""
+        if view.density is not None:
+            return self._gradient(view)
+        p = hood.packed
+        eps = LENGTH_TOL * hood.scale
+        gx, gy, reach = uniform_gradient(
+            hood.me, hood.others, p.cx, p.cy, p.cr, p.V, p.L, p.vstart, eps, view.area
+        )
+        return np.array([gx, gy]), reach
+
+    def _escape(self, view: LocalView, hood, speed: float) -> np.ndarray:
+        """u = 0: stay, unless escape is on and robot i contributes nothing (then any move keeps H).
+
+        The escape direction (:func:`controllers.local_check.escape_direction`) is scaled by
+        the gain, limited to ``speed``, and the step stopped where it would leave VP_i (the
+        straight way to a point robot i sees; no turn-rate limit: no frontier is followed).
+        """
+        old, pieces = contribution(view, hood)
+        # a disc inside U (X_i = 0 up to round-off) contributes nothing
+        if not self.escape or (pieces and old > round_off(view)):
             return np.zeros(2)
-        # Every step along u, down to the shortest, crossed a kink of H beyond which H falls.
+        v = scaled_to(limit_speed(escape_direction(view, self.unlimited), self.gain, self.max_speed), speed)
+        if view.period is None:
+            return v  # no period, no step to stop in VP_i: the caller moves the robot
+        return (clip_to_view(view, view.period * v) - view.position) / view.period
+
+    def _checked(self, view: LocalView) -> np.ndarray:
+        """Turn-taking, escape and the certified step (:mod:`controllers.local_check`)."""
+        self._require(view)
+        r_i = view.r_inf if self.unlimited else view.radius
+        period = view.period
+        cap = functools.partial(step_cap, period, self.max_speed, self.max_step)
+        radii = np.full(len(view.neighbour_ids), view.r_inf) if self.unlimited else view.neighbour_radii
+        if self.take_turns and must_wait(view, r_i, np.asarray(radii, float), cap, not self.escape):
+            return np.zeros(2)
+        hood = neighbourhood(view, cap(r_i), self.unlimited)
+        g, reach = self._hood_gradient(view, hood)
+        speed = cap(r_i) / period
+        u = scaled_to(self._command(view, g, reach), speed)
+        if not np.any(u) or (self.escape and _negligible(g, view)):
+            return self._escape(view, hood, speed)
+        old, _ = contribution(view, hood)
+        found, last = certified_step(view, u, hood, old, self.max_halvings)
+        if found is None:
+            found = self._safe_ascent(view, g, reach, hood, old, speed)
+        if found is not None or not self.slide or last is None:
+            return np.zeros(2) if found is None else found
+        # Every step along u, down to the shortest, crossed a kink of H beyond which the bound falls.
         # H is continuous, so across the kink only the normal part of its gradient jumps: the
         # jump g' - g, with g' the gradient at the shortest rejected step, is normal to the kink,
         # and the part of g tangent to the kink is the direction in which the continuous flow
@@ -424,37 +551,11 @@ class VisibilityPowerController:
         if not size > 1e-12 * max(math.hypot(*g), math.hypot(*g_far)):
             return np.zeros(2)
         n = jump / size
-        u = self._command(view, g - (g @ n) * n, reach)
+        u = scaled_to(self._command(view, g - (g @ n) * n, reach), speed)
         if not np.any(u):
             return u
-        found, _ = self._backtrack(view, u)
+        found, _ = certified_step(view, u, hood, old, self.max_halvings)
         return np.zeros(2) if found is None else found
-
-    def _backtrack(self, view: LocalView, u: np.ndarray):
-        """(u / 2**k for the least k ≤ max_halvings whose step does not lower H_i, or None; last try).
-
-        ``last`` is (target, its visibility) of the shortest step tried that moved, or None.
-        """
-        env = self.env
-        x = view.position
-        step = view.period * u
-        pos, rads, vis, me = _step_members(view, float(np.hypot(*step)), self.unlimited)
-        old = _union(env, pos, rads, vis, view.density, x)
-        vis = list(vis)
-        scale = 1.0
-        last = None
-        for _ in range(self.max_halvings + 1):
-            # the end of the move as the kinematic world makes it: stopped where it meets ∂A
-            target = clip_step(env, x, scale * step)
-            if np.any(target != x):
-                pos[me] = target
-                vis[me] = visibility(env, target)
-                if _union(env, pos, rads, vis, view.density, x) >= old:
-                    return (u if scale == 1.0 else scale * u), None
-                last = (target, vis[me])
-            # else round-off put x + step outside A and clip_step refused to move: try a shorter step
-            scale *= 0.5
-        return None, last
 
 
 def gradient(env: Environment, positions, radii, density: Density | None = None) -> np.ndarray:

@@ -1,0 +1,485 @@
+"""The paper's law on local data alone: a certified step check, turn-taking, and the escape of idle robots.
+
+Everything here reads robot i's :class:`~controllers.base.LocalView` and nothing
+else (Assumption 2, Remark 3: no map of A).  Write U for the union of the
+neighbours' visibility discs C_j, X_i = |C_i \\ U| for robot i's contribution
+(:func:`sim.geometry.visibility_bound.exclusive_area`), and τ for the control
+period.
+
+The certified step (``line_search``)
+------------------------------------
+Moving robot i alone from x to y changes H (eq. 2) by |C(y) \\ U| − |C(x) \\ U|:
+the others' union does not change.  The robot does not know C(y) = VP(y) ∩ B(y, r_i)
+without the map, but it knows a subset of it: the visibility of y inside its own
+VP(x) with the frontiers opaque, VP_x(y) ⊆ VP(y)
+(:func:`sim.geometry.visibility_bound.bounded_visibility`, proved there).  So
+
+    ΔH_i ≥ |VP_x(y) ∩ B(y, r_i) \\ U| − |C(x) \\ U|,
+
+computed exactly (true arcs) from the view alone.  A step is taken only when this
+certified lower bound is ≥ 0; otherwise it is halved (:func:`certified_step`).  The
+target y is the end of x + τ·u stopped where the segment leaves VP(x): VP(x) is
+star-shaped about x, so [x, y] ⊂ VP(x) ⊂ A and the move stays in A without the map.
+U holds every neighbour j whose disc can meet B(x, r_i) ∪ B(y, r_i):
+‖x_j − x_i‖ < r_i + r_j + ‖y − x‖.
+
+Simultaneous moves (``take_turns``)
+-----------------------------------
+The bound holds with the neighbours held still; neighbours that move in the
+same period can double-count what both gain or both lose (where the two
+discs' moving boundaries cross), and the first-order terms then no longer
+decide the sign.  Each step is capped at S(r) = min(τ·max_speed,
+max_step·r) (:func:`step_cap`), so robot i's disc stays in B(x_i, r_i + S(r_i))
+during the period.  Robot i moves only if no neighbour j of higher priority
+π(j, k) (:func:`priority`, a hash of the robot's index and the shared clock k)
+has ‖x_i − x_j‖ < r_i + r_j + S(r_i) + S(r_j) (:func:`must_wait`).  Then any two
+robots that move in the same period are so far apart that their discs, before
+and after, are disjoint; telescoping over the movers,
+
+    H(X') − H(X) = Σ_{i moves} ( |C_i' \\ U_i| − |C_i \\ U_i| ) ≥ 0,
+
+each term the change robot i certified against still neighbours (the other
+movers' discs, old and new, do not meet C_i ∪ C_i').  This needs robot i to hear
+every robot within r_i + R_max + S(r_i) + S(R_max): eq. (12) with one step of
+each robot added (:meth:`VisibilityPowerController.communication_reach`).  The
+priorities are fresh every period, so every robot gets turns.  What is left: the
+certificate is for the kinematic step x ← x + τ·u (eq. 1 sampled); a world whose
+robots follow u only approximately (actuator lag, contact with walls) realises a
+slightly different step, which nothing here bounds.
+
+The escape of idle robots (``escape``)
+--------------------------------------
+A robot with X_i = 0 contributes nothing: its disc lies inside U (it has an
+empty power cell, or its disc lies inside the union of its neighbours'
+discs).  Then H(X) = |U|, and after any move of robot i alone, H(X') = |U ∪ C_i'|
+≥ |U| = H(X): whatever it does, H cannot fall (with turn-taking, the same
+telescoping gives H(X') ≥ H(X) with movers far apart).  Its gradient
+(eq. 29) is zero, so the paper's law would leave it idle for as long as its
+neighbours stay.  Instead it moves, using only its view, toward the uncovered
+area it would cover with a larger sensor (:func:`escape_velocity`), until
+X_i > 0; from then on the paper's law (and the certified check) takes over.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from controllers.base import LocalView
+from sim.geometry.constants import FRONTIER
+from sim.geometry.kernels import in_polygon
+from sim.geometry.union import Packed, pack
+from sim.geometry.visibility import Visibility
+from sim.geometry.visibility_bound import (
+    bounded_visibility,
+    exclusive_area,
+    exclusive_boundary,
+    exit_parameter,
+    ring_arrays,
+)
+
+__all__ = [
+    "ESCAPE_LADDER",
+    "ROUND_OFF",
+    "Neighbourhood",
+    "ascent_direction",
+    "certified_step",
+    "clip_to_view",
+    "contribution",
+    "escape_direction",
+    "must_wait",
+    "neighbourhood",
+    "priority",
+    "round_off",
+    "scaled_to",
+    "step_cap",
+    "surely_idle",
+]
+
+ESCAPE_LADDER = 2.0
+"""An idle robot looks for uncovered area with a sensor of radius r_i·2, r_i·4, ..., up to R_∞."""
+
+ROUND_OFF = 1e-13
+"""Times diam(A)²/|A|: the round-off of an exclusive area (a Green's-theorem sum of O(100) terms with
+coordinates O(diam A), as a fraction of |A|), with a wide margin.  A certified change above −ROUND_OFF
+counts as no fall (a move that loses nothing the bound can see gives a change of exactly 0 up to
+round-off), and a contribution below it as none; either can lower H by at most that much per move."""
+
+# splitmix64's constants (uint64 arithmetic wraps modulo 2**64)
+_GOLDEN, _MIX0, _SEED = (
+    np.uint64(0x9E3779B97F4A7C15),
+    np.uint64(0xD1B54A32D192ED03),
+    np.uint64(0x632BE59BD9B4E019),
+)
+_MIX1, _MIX2 = np.uint64(0xBF58476D1CE4E5B9), np.uint64(0x94D049BB133111EB)
+
+
+def step_cap(period: float, max_speed: float, max_step: float, radius):
+    """S(r) = min(τ·max_speed, max_step·r): the longest step a robot of radius r takes in one period.
+
+    ``radius`` may be an array.
+
+    Examples
+    --------
+    >>> step_cap(0.1, 0.3, 0.25, 1.0), step_cap(0.1, math.inf, 0.25, 1.0)
+    (0.03, 0.25)
+    """
+    return (
+        np.minimum(period * max_speed, max_step * radius)
+        if np.ndim(radius)
+        else min(period * max_speed, max_step * radius)
+    )
+
+
+def priority(index, clock: int):
+    """π(i, k): a 64-bit mix (splitmix64) of the robot's index and the shared clock, the same for everyone.
+
+    ``index`` may be an array of indices (then an array of priorities).
+
+    Examples
+    --------
+    >>> bool(priority(3, 7) == priority(3, 7)), bool(priority(3, 7) == priority(3, 8))
+    (True, False)
+    """
+    with np.errstate(over="ignore"):
+        z = np.uint64(clock) * _GOLDEN + np.asarray(index, dtype=np.uint64) * _MIX0 + _SEED
+        z = (z ^ (z >> np.uint64(30))) * _MIX1
+        z = (z ^ (z >> np.uint64(27))) * _MIX2
+        return z ^ (z >> np.uint64(31))
+
+
+def must_wait(
+    view: LocalView, radius: float, radii: np.ndarray, cap: Callable[[float], float], idle_stays: bool
+) -> bool:
+    """Does a neighbour of higher priority possibly move within reach of robot i this period?
+
+    Conflict: ‖x_i − x_j‖ < r_i + r_j + S(r_i) + S(r_j), with ``cap`` = S; ``radii`` are
+    the neighbours' (as the law treats them).  Ties of π go to the higher index.  With
+    ``idle_stays`` (no escape), a neighbour whose disc lies inside the union of the discs
+    robot i knows contributes nothing, so its gradient is zero and it will not move
+    (:func:`surely_idle`): it does not make robot i wait.
+    """
+    n = len(view.neighbour_ids)
+    if n == 0:
+        return False
+    P = view.neighbour_positions
+    d = np.hypot(P[:, 0] - view.position[0], P[:, 1] - view.position[1])
+    near = np.flatnonzero(d < radius + radii + cap(radius) + cap(radii))
+    if len(near) == 0:
+        return False
+    ids = np.asarray(view.neighbour_ids)[near]
+    mine, theirs = priority(view.index, view.clock), priority(ids, view.clock)
+    above = near[(theirs > mine) | ((theirs == mine) & (ids > view.index))]
+    if len(above) == 0 or not idle_stays:
+        return len(above) > 0
+    return not all(surely_idle(view, k, radius, radii) for k in above)
+
+
+def surely_idle(view: LocalView, k: int, radius: float, radii: np.ndarray) -> bool:
+    """Does neighbour k certainly contribute nothing: is its disc inside the union of the others robot i knows?
+
+    Robot i knows its own disc and its neighbours' (radii ``radii``, its own ``radius``);
+    more discs can only cover more, so an empty exclusive region here is empty for k's
+    own, wider knowledge too.  A neighbour whose position no known disc covers contributes
+    (the points near it are its alone), which settles most cases without the area.
+    """
+    xk = view.neighbour_positions[k]
+    rk = float(radii[k])
+    vis = [view.visibility, *view.neighbour_visibility]
+    rads = np.concatenate([[radius], np.asarray(radii, float)])
+    centres = np.vstack([view.position, view.neighbour_positions])
+    dist = np.hypot(centres[:, 0] - xk[0], centres[:, 1] - xk[1])
+    # the discs that can cover part of C_k, and k itself (at place k + 1)
+    meet = np.flatnonzero(dist < rads + rk)
+    covers_centre = [
+        m
+        for m in meet
+        if m != k + 1
+        and dist[m] < rads[m]
+        and in_polygon(xk[0], xk[1], vis[m].vertices, 0, len(vis[m].vertices))
+    ]
+    if not covers_centre:
+        return False
+    p = pack([vis[m] for m in meet], rads[meet])
+    at = int(np.flatnonzero(meet == k + 1)[0])
+    others = np.array([q for q in range(len(meet)) if q != at], dtype=np.int64)
+    return exclusive_area(p, at, others, 0.5 * view.r_inf, None)[1] == 0
+
+
+@dataclass(frozen=True, eq=False)
+class Neighbourhood:
+    """Robot i's disc and the neighbours' discs that can meet it within one step, packed for the kernels.
+
+    ``packed`` holds them in index order (ties on shared boundary pieces go to the lower
+    index, as in H), robot i at ``me``; ``scale`` is the length the side tests step from
+    (of the order of diam A).
+    """
+
+    packed: Packed
+    me: int
+    radius: float
+    scale: float
+    others: np.ndarray  # the neighbours' places in ``packed``
+
+    def with_own(self, vis: Visibility) -> Packed:
+        """The packing with robot i's entry replaced by the disc VP ∩ B(vis.point, r_i)."""
+        p, me = self.packed, self.me
+        a, b = p.vstart[me], p.vstart[me + 1]
+        vstart = p.vstart.copy()
+        vstart[me + 1 :] += len(vis.vertices) - (b - a)
+        cx, cy = p.cx.copy(), p.cy.copy()
+        cx[me], cy[me] = vis.point
+        return Packed(
+            cx,
+            cy,
+            p.cr,
+            np.concatenate([p.V[:a], vis.vertices, p.V[b:]]),
+            np.concatenate([p.L[:a], vis.labels, p.L[b:]]),
+            vstart,
+        )
+
+
+def neighbourhood(
+    view: LocalView, reach: float, unlimited: bool, radius: float | None = None
+) -> Neighbourhood:
+    """The neighbours whose discs can meet B(x_i, r_i + reach), and robot i's own disc, packed.
+
+    With ``unlimited`` every radius is R_∞ (eq. 34); ``radius`` replaces r_i.
+    """
+    r_i = radius if radius is not None else (view.r_inf if unlimited else view.radius)
+    n = len(view.neighbour_ids)
+    radii = np.full(n, view.r_inf) if unlimited else np.asarray(view.neighbour_radii, float)
+    near = []
+    if n:
+        P = view.neighbour_positions
+        d = np.hypot(P[:, 0] - view.position[0], P[:, 1] - view.position[1])
+        near = np.flatnonzero(d < r_i + radii + reach).tolist()
+    members = sorted(
+        [(view.neighbour_ids[k], view.neighbour_visibility[k], float(radii[k])) for k in near]
+        + [(view.index, view.visibility, r_i)],
+        key=lambda m: m[0],
+    )
+    me = next(k for k, m in enumerate(members) if m[0] == view.index)
+    packed = pack([m[1] for m in members], [m[2] for m in members])
+    others = np.delete(np.arange(len(members), dtype=np.int64), me)
+    return Neighbourhood(packed, me, r_i, 0.5 * view.r_inf, others)
+
+
+def contribution(view: LocalView, hood: Neighbourhood, packed: Packed | None = None) -> tuple[float, int]:
+    """(X_i = |C_i \\ U| as a fraction of A, φ-weighted, and its number of boundary pieces).
+
+    ``packed`` replaces the neighbourhood's packing (e.g. by a candidate disc).
+    """
+    p = hood.packed if packed is None else packed
+    area, pieces = exclusive_area(p, hood.me, hood.others, hood.scale, view.density)
+    return (area / view.area if view.density is None else area), pieces
+
+
+def clip_to_view(view: LocalView, step: np.ndarray) -> np.ndarray:
+    """The end of the move x → x + step, stopped where the segment leaves VP(x) (so it stays in A).
+
+    VP(x) is star-shaped about x, so the segment leaves it at most once, through a wall piece.
+
+    Examples
+    --------
+    >>> from controllers.base import local_view
+    >>> from sim.geometry.environment import Environment
+    >>> env = Environment([(0, 0), (1, 0), (1, 1), (0, 1)])
+    >>> clip_to_view(local_view(env, [(0.5, 0.5)], [0.3], 0), np.array([1.0, 0.0])).tolist()
+    [1.0, 0.5]
+    """
+    x = view.position
+    if not np.any(step):
+        return x.copy()
+    t = exit_parameter(view.visibility.vertices, x[0], x[1], step[0], step[1])
+    return x + min(1.0, t) * step
+
+
+def _candidate(view: LocalView, target: np.ndarray, arrays):
+    """(target, VP_x(target)), or None if round-off put the target a hair outside VP(x).
+
+    A target on the line of an edge of VP(x) (a step along the ray through a reflex
+    vertex lies on that frontier's line) can leave the sweep a sector of zero width;
+    the target is then moved toward x by a relative 1e-9 (and the step to it is what
+    gets certified and taken).
+    """
+    x = view.position
+    for shrink in (0.0, 1e-9, 1e-6):
+        y = target - shrink * (target - x)
+        try:
+            return y, bounded_visibility(view.visibility, y, arrays)
+        except (ValueError, ZeroDivisionError):
+            continue
+    return None
+
+
+def round_off(view: LocalView) -> float:
+    """:data:`ROUND_OFF` for this view: 1e-13 · diam(A)²/|A| (diam(A) = R_∞/2, both known constants)."""
+    diam = 0.5 * view.r_inf
+    return ROUND_OFF * diam * diam / view.area
+
+
+def certified_step(view: LocalView, u: np.ndarray, hood: Neighbourhood, old: float, max_halvings: int):
+    """(the velocity of the longest step x → x + τ·u/2^k whose certified ΔH_i ≥ 0, or None; last try).
+
+    ``old`` is X_i now.  ``last`` is (target, VP_x(target)) of the shortest step tried, or None.
+    The returned velocity is u/2^k itself when its step x + τ·u/2^k stays in VP(x) (so the
+    kinematic step x ← x + τ·u reproduces the certified target bit for bit), else (y − x)/τ
+    for the target y stopped in VP(x) (:func:`clip_to_view`).
+    """
+    x = view.position
+    arrays = ring_arrays(view.visibility)
+    last = None
+    v = u
+    for _ in range(max_halvings + 1):
+        step = view.period * v
+        target = clip_to_view(view, step)
+        found = _candidate(view, target, arrays) if np.any(target != x) else None
+        if found is not None:
+            y, vis = found
+            new, _ = contribution(view, hood, hood.with_own(vis))
+            if new >= old - round_off(view):
+                return (v if np.array_equal(y, x + step) else (y - x) / view.period), None
+            last = (y, vis)
+        v = 0.5 * v
+    return None, last
+
+
+def _nearest_on_pieces(
+    x: np.ndarray, segs: np.ndarray, arcs: np.ndarray, packed: Packed
+) -> np.ndarray | None:
+    """The point nearest to x on the segments and arcs (rows: circle, θ0, θ1, sign) of a boundary."""
+    best, point = math.inf, None
+    for a, b in segs:
+        d = b - a
+        ll = float(d @ d)
+        t = 0.0 if ll == 0.0 else min(1.0, max(0.0, float((x - a) @ d) / ll))
+        q = a + t * d
+        if math.hypot(*(q - x)) < best:
+            best, point = math.hypot(*(q - x)), q
+    for j, t0, t1, _sign in arcs:
+        c = np.array([packed.cx[int(j)], packed.cy[int(j)]])
+        r = packed.cr[int(j)]
+        th = math.atan2(x[1] - c[1], x[0] - c[0])
+        # the angle of x about c, brought into [t0, t0 + 2π), clamped to the arc (or its nearer end)
+        th = t0 + (th - t0) % (2.0 * math.pi)
+        if th > t1:
+            th = t1 if th - t1 < t0 + 2.0 * math.pi - th else t0
+        q = c + r * np.array([math.cos(th), math.sin(th)])
+        if math.hypot(*(q - x)) < best:
+            best, point = math.hypot(*(q - x)), q
+    return point
+
+
+def escape_direction(view: LocalView, unlimited: bool) -> np.ndarray:
+    """Where a robot that contributes nothing (X_i = 0) goes: straight to the nearest uncovered point it sees.
+
+    The robot tries sensors of radius ρ = r_i·2, r_i·4, ..., R_∞ (:data:`ESCAPE_LADDER`) until
+    the disc C_i(ρ) sticks out of U; the nearest point of C_i(ρ) \\ U lies on that region's
+    boundary (:func:`sim.geometry.visibility_bound.exclusive_pieces`) and in VP_i, so the
+    straight way to it stays in A.  Returns the unit direction scaled to 2ρ/|A|, the pull of
+    half a disc of radius ρ standing out (so the law's gain gives it a speed), or 0 if the
+    robot sees no uncovered point.  Any direction is safe (module notes); this one only
+    decides where the robot goes.
+    """
+    x = view.position
+    rho = view.radius if not unlimited else view.r_inf
+    while True:
+        rho = min(ESCAPE_LADDER * rho, view.r_inf)
+        hood = neighbourhood(view, 0.0, unlimited, radius=rho)
+        segs, arcs = exclusive_boundary(hood.packed, hood.me, hood.others, hood.scale)
+        if len(segs) or len(arcs) or rho >= view.r_inf:
+            break
+    q = _nearest_on_pieces(x, segs, arcs, hood.packed)
+    if q is None:
+        q = _beside_a_frontier(view)
+    if q is None or not math.hypot(*(q - x)) > 0:
+        return np.zeros(2)
+    return (q - x) / math.hypot(*(q - x)) * (2.0 * rho / view.area)
+
+
+def _beside_a_frontier(view: LocalView) -> np.ndarray | None:
+    """With nothing uncovered in sight: a point beside the reflex vertex of the longest frontier of VP_i.
+
+    The point lies r_i/2 (at most half the way) from p_r on the visible side, off the ray
+    from x_i through p_r, so that walking there swings the frontier into the shadow and
+    shows what lies behind it; the segment to it stays in VP_i (up to its clipping).
+    """
+    v, lab = view.visibility.vertices, view.visibility.labels
+    k = np.flatnonzero(lab == FRONTIER)
+    if len(k) == 0:
+        return None
+    a, b = v[k], v[(k + 1) % len(v)]
+    longest = int(np.argmax(np.hypot(*(b - a).T)))
+    a, b = a[longest], b[longest]
+    x = view.position
+    near = a if math.hypot(*(a - x)) <= math.hypot(*(b - x)) else b
+    d = b - a
+    # VP's boundary runs with VP on its left: the left normal points to the visible side
+    left = np.array([-d[1], d[0]]) / math.hypot(*d)
+    step = min(0.5 * view.radius, 0.5 * math.hypot(*(near - x)))
+    return near + step * left
+
+
+def scaled_to(u: np.ndarray, speed: float) -> np.ndarray:
+    """``u`` scaled down (direction kept) so that its norm is at most ``speed``."""
+    n = math.hypot(*u)
+    return u if n <= speed else u * (speed / n)
+
+
+def ascent_direction(g: np.ndarray, g_arc: np.ndarray, fronts: np.ndarray) -> np.ndarray:
+    """The unit direction d of steepest ascent g·d among those whose *certified* first-order change is ≥ 0.
+
+    ∂H/∂x_i = g is the arc term ``g_arc`` (eq. 22) plus one term f_l per exposed frontier
+    piece (eq. 28, rows of ``fronts``).  Along d, an arc's change is certified both ways,
+    but a frontier that swings into the shadow (d·f_l > 0) reveals area no local data can
+    vouch for, so only its loss counts: ψ(d) = d·g_arc + Σ_l min(0, d·f_l).  ψ is linear
+    between the directions ⊥ f_l, so the feasible set {ψ ≥ 0} of the unit circle is a union
+    of arcs whose ends are ⊥ to some piece's w = g_arc + Σ_{active l} f_l; the best d is g's
+    own direction if feasible, else one of those ends.  Returns 0 if no feasible d has g·d > 0.
+
+    Examples
+    --------
+    Unlimited sensors (no arcs): a frontier pulls right (f = (1, 0)), another pulls up;
+    any d with d·f ≥ 0 for both loses nothing, and the best is the gradient's own direction:
+
+    >>> ascent_direction(np.array([1.0, 1.0]), np.zeros(2), np.array([[1.0, 0.0], [0.0, 1.0]])).round(6).tolist()
+    [0.707107, 0.707107]
+
+    With a third one pulling left, only straight up loses nothing:
+
+    >>> fronts = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]])
+    >>> ascent_direction(np.array([0.5, 1.0]), np.zeros(2), fronts).round(6).tolist()
+    [0.0, 1.0]
+    """
+    fronts = np.asarray(fronts, float).reshape(-1, 2)
+
+    def psi(d):
+        return float(d @ g_arc + np.minimum(0.0, fronts @ d).sum())
+
+    scale = math.hypot(*g_arc) + float(np.hypot(fronts[:, 0], fronts[:, 1]).sum())
+    if not scale > 0 or not np.any(g):
+        return np.zeros(2)
+    tol = 1e-12 * scale
+    candidates = [g / math.hypot(*g)]
+    perp = np.column_stack([-fronts[:, 1], fronts[:, 0]])
+    breaks = [p / math.hypot(*p) for p in perp if np.any(p)]
+    breaks += [-b for b in breaks]
+    for b in breaks:
+        # the pieces on either side of the break: which frontiers lose there
+        for side in (1e-9, -1e-9):
+            d = b + side * np.array([-b[1], b[0]])
+            w = g_arc + fronts[(fronts @ d) < 0.0].sum(axis=0)
+            if np.any(w):
+                root = np.array([-w[1], w[0]]) / math.hypot(*w)
+                candidates += [root, -root]
+        candidates.append(b)
+    best, best_d = 0.0, np.zeros(2)
+    for d in candidates:
+        gain = float(g @ d)
+        if gain > best and psi(d) >= -tol:
+            best, best_d = gain, d
+    return best_d + 0.0
