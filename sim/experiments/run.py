@@ -24,7 +24,7 @@ import signal
 import threading
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -39,6 +39,7 @@ from sim.world import Recording, World, WorldConfig
 __all__ = [
     "ENGINES",
     "RUN_FILES",
+    "Convergence",
     "Finished",
     "Output",
     "SavedRun",
@@ -58,6 +59,75 @@ RUN_FILES = ("scenario.toml", "environment.json", "model.xml", "trajectory.npz",
 
 ENGINES = ("world", "kinematic")
 """How :func:`headless_recording` simulates: the MuJoCo world, or the kinematic eq.-(1) rollout."""
+
+
+@dataclass
+class Convergence:
+    """The stop of ``run.until = "converged"`` (Theorem 2: the swarm converges to ‖u_i‖ = 0).
+
+    Converged: over the last ``hold`` seconds (``run.converged_hold``), every robot moved
+    slower than ``speed`` (``run.converged_speed``) of its own length per second, its length
+    being min(r_i, diam A) (an unlimited sensor's is diam A).  Speeds are the realised
+    ones between two records, ‖x_i(t') − x_i(t)‖ / (t' − t) (in the world, ‖u_i‖ itself
+    away from walls), so the same rule reads a world run while it runs and any recording
+    afterwards.  Both settings are scale-free: the speed is in radii per second, and
+    during ``hold`` no robot moves more than ``speed·hold`` of its radius (1 % by
+    default).  ``reached_at`` is the time from which the swarm stayed that still; a run
+    with ``until = "converged"`` stops ``hold`` later (``duration`` stays the cap).
+
+    Examples
+    --------
+    >>> watch = Convergence(np.array([1.0, 2.0]), speed=1e-3, hold=0.2)
+    >>> still = np.zeros((2, 2))
+    >>> [watch.update(t, still) for t in (0.0, 0.1, 0.2, 0.3)], watch.reached_at
+    ([False, False, True, True], 0.0)
+    """
+
+    lengths: np.ndarray
+    speed: float
+    hold: float
+    reached_at: float | None = None
+    last: tuple | None = field(default=None, repr=False)
+    since: float | None = field(default=None, repr=False)
+
+    @classmethod
+    def of(cls, scenario: Scenario) -> Convergence:
+        """The watch for ``scenario``'s robots and run settings."""
+        r = np.minimum(scenario.robots.effective_radii, scenario.env.diameter)
+        return cls(r, scenario.run.converged_speed, scenario.run.converged_hold)
+
+    def update(self, t: float, positions) -> bool:
+        """Feed the state at time ``t``; true once the swarm has been still for ``hold`` seconds."""
+        x = np.asarray(positions, dtype=float)
+        if self.last is not None:
+            t0, x0 = self.last
+            v = np.hypot(*(x - x0).T) / (t - t0)
+            if np.all(v <= self.speed * self.lengths):
+                self.since = t0 if self.since is None else self.since
+            else:
+                self.since = None
+        self.last = (t, x.copy())
+        # a relative 1e-9: times are sums of control periods, exact only up to round-off
+        if self.since is not None and t - self.since >= self.hold * (1.0 - 1e-9):
+            self.reached_at = self.since
+            return True
+        return False
+
+    def scan(self, times, positions) -> float | None:
+        """:attr:`reached_at` for a whole recording (the first time it holds), or ``None``."""
+        for t, x in zip(times, positions, strict=True):
+            if self.update(float(t), x):
+                return self.reached_at
+        return None
+
+    def hook(self, world, every: int):
+        """``World.run``'s ``stop``: :meth:`update` at the records (every ``every`` steps), as a recording reads."""
+        self.update(world.time, world.positions)
+
+        def stop(w) -> bool:
+            return w.steps % every == 0 and self.update(w.time, w.positions)
+
+        return stop
 
 
 def build_world(scenario: Scenario, *, record_every: int = 1) -> World:
@@ -113,7 +183,11 @@ def headless_recording(scenario: Scenario, engine: str = "world", record_every: 
     (3, True)
     """
     if engine == "world":
-        return build_world(scenario, record_every=record_every).run(scenario.run.duration)
+        world = build_world(scenario, record_every=record_every)
+        stop = (
+            Convergence.of(scenario).hook(world, record_every) if scenario.run.until == "converged" else None
+        )
+        return world.run(scenario.run.duration, stop=stop)
     if engine != "kinematic":
         raise ScenarioError(f"{scenario.origin}: engine must be one of {ENGINES}, got {engine!r}")
     env, run = scenario.env, scenario.run
@@ -124,6 +198,11 @@ def headless_recording(scenario: Scenario, engine: str = "world", record_every: 
     t0 = time.perf_counter()
     ro = rollout(env, x0, r, scenario.controller.make(env), steps=steps, dt=run.ctrl_dt, density=density)
     keep = sorted(set(range(0, steps + 1, record_every)) | {steps})
+    if run.until == "converged":
+        # the world stops at the record where the swarm has been still for hold seconds
+        watch = Convergence.of(scenario)
+        end = next((k for k in keep if watch.update(k * run.ctrl_dt, ro.positions[k])), steps)
+        keep = [k for k in keep if k <= end]
     areas, nbs = [], []
     for k in keep:
         cs = cells(env, ro.positions[k], r)
@@ -156,8 +235,12 @@ def simulate(
     chunks: int = 8,
     min_chunk_steps: int = 20,
     max_chunk_steps: int = 200,
+    stop=None,
 ):
     """Run ``world`` for ``duration`` seconds in chunks; return ``(recording, interrupted)``.
+
+    ``stop`` is :meth:`World.run`'s early stop (e.g. :meth:`Convergence.hook`); the run
+    ends with the chunk it stopped.
 
     Ctrl-C (``KeyboardInterrupt``) ends the run cleanly: the chunks that
     finished are returned (``interrupted`` is ``True``; the recording is
@@ -191,7 +274,13 @@ def simulate(
                 if progress is not None:
                     progress(base + step, total)
 
-            parts.append(world.run(k * ctrl_dt, progress=chunk_progress))
+            if stop is None:
+                parts.append(world.run(k * ctrl_dt, progress=chunk_progress))
+            else:
+                before = world.steps
+                parts.append(world.run(k * ctrl_dt, progress=chunk_progress, stop=stop))
+                if world.steps - before < k:
+                    break  # the stop ended this chunk early
             done += k
     except KeyboardInterrupt:
         interrupted = True
@@ -237,7 +326,8 @@ def metrics_of(recording: Recording, scenario: Scenario, *, interrupted: bool = 
     ``max_coverage`` (C_max), ``final_coverage``, ``cell_areas`` (T x n),
     ``neighbours``, ``wall_seconds`` (the simulation), ``n``, ``radii``,
     ``controller`` (kind and parameters), ``warnings`` (MuJoCo), the run
-    settings, ``interrupted`` and ``timing`` (seconds per phase).
+    settings, ``interrupted``, ``until`` and ``converged_at`` (when the swarm became still,
+    :class:`Convergence`, or ``None``) and ``timing`` (seconds per phase).
 
     Examples
     --------
@@ -263,6 +353,9 @@ def metrics_of(recording: Recording, scenario: Scenario, *, interrupted: bool = 
         "duration": scenario.run.duration,
         "simulated_seconds": float(recording.times[-1]) if len(recording.times) else 0.0,
         "interrupted": bool(interrupted),
+        "until": scenario.run.until,
+        # when the swarm became still (Convergence), read from the records; None if it did not
+        "converged_at": Convergence.of(scenario).scan(recording.times, recording.positions),
         "time": np.asarray(recording.times, dtype=float),
         "coverage": cov,
         "max_coverage": float(recording.max_coverage),
@@ -455,8 +548,9 @@ def run_scenario(
     timing = {}
     summary = {"out": out, "interrupted": False, "timing": timing}
     t0 = time.perf_counter()
+    stop = Convergence.of(scenario).hook(world, 1) if scenario.run.until == "converged" else None
     with Progress("simulate", enabled=not quiet) as bar:
-        recording, interrupted = simulate(world, scenario.run.duration, progress=bar)
+        recording, interrupted = simulate(world, scenario.run.duration, progress=bar, stop=stop)
     timing["simulate"] = time.perf_counter() - t0
     if interrupted:
         summary["interrupted"] = True

@@ -149,6 +149,9 @@ def test_resolved_copy_round_trips(tree):
         "seed": 0,
         "sensing": "analytic",
         "rays": 360,
+        "until": "duration",
+        "converged_speed": 0.001,
+        "converged_hold": 10.0,
     }
     assert table["controller"] == {"kind": "visibility-power", "gain": 1.0, "max_speed": 0.2}
     assert table["robots"]["radii"] == [0.4, "inf"] and table["robots"]["radii_scale"] == 1.0

@@ -21,6 +21,7 @@ from sim.experiments.scenario.reader import (
 )
 from sim.experiments.scenario.schema import (
     DENSITY_KINDS,
+    RUN_UNTIL,
     ControllerSpec,
     DensitySpec,
     GaussianSpec,
@@ -37,6 +38,7 @@ __all__ = [
     "ASSETS",
     "DEFAULT_SCENARIO",
     "DENSITY_KINDS",
+    "RUN_UNTIL",
     "ControllerSpec",
     "DensitySpec",
     "GaussianSpec",

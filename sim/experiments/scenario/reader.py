@@ -19,6 +19,7 @@ from sim.errors import InvalidEnvironment, InvalidParameter, ScenarioError
 from sim.experiments.scenario.schema import (
     DENSITY_KINDS,
     MAX_FPS,
+    RUN_UNTIL,
     ControllerSpec,
     DensitySpec,
     GaussianSpec,
@@ -432,6 +433,9 @@ def _parse_run(t: _Table) -> RunSpec:
     seed = t.integer("seed", RunSpec.seed, minimum=0)
     sensing = t.string("sensing", RunSpec.sensing)
     rays = t.integer("rays", RunSpec.rays)
+    until = t.string("until", RunSpec.until, choices=RUN_UNTIL)
+    converged_speed = t.number("converged_speed", RunSpec.converged_speed, positive=True)
+    converged_hold = t.number("converged_hold", RunSpec.converged_hold, positive=True)
     t.done()
     try:
         WorldConfig(sim_dt=sim_dt, ctrl_dt=ctrl_dt, sensing=sensing, rays=rays, seed=seed)
@@ -441,7 +445,22 @@ def _parse_run(t: _Table) -> RunSpec:
         raise t.error(
             "run.duration", f"must be at least one control period run.ctrl_dt = {ctrl_dt}, got {duration}"
         )
-    return RunSpec(duration=duration, sim_dt=sim_dt, ctrl_dt=ctrl_dt, seed=seed, sensing=sensing, rays=rays)
+    if converged_hold < ctrl_dt:
+        raise t.error(
+            "run.converged_hold",
+            f"must be at least one control period run.ctrl_dt = {ctrl_dt}, got {converged_hold}",
+        )
+    return RunSpec(
+        duration=duration,
+        sim_dt=sim_dt,
+        ctrl_dt=ctrl_dt,
+        seed=seed,
+        sensing=sensing,
+        rays=rays,
+        until=until,
+        converged_speed=converged_speed,
+        converged_hold=converged_hold,
+    )
 
 
 def _parse_density(t: _Table) -> DensitySpec:

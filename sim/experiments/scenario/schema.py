@@ -20,7 +20,10 @@ here and written out in full by :func:`sim.experiments.scenario.to_toml`::
     # [controller.params]                 # further kind-specific parameters for controllers.make
 
     [run]                                 # defaults and bounds: sim.world.WorldConfig's
-    duration = 20.0                       # simulated seconds
+    duration = 20.0                       # simulated seconds (with until = "converged": the cap)
+    until = "duration"                    # or "converged": stop once every robot has been still
+    converged_speed = 1e-3                # ... moving slower than this many of its radii per second
+    converged_hold = 10.0                 # ... for this many seconds (see sim.experiments.run.Convergence)
     sim_dt = 0.005                        # physics timestep (s)
     ctrl_dt = 0.05                        # control period (s), an integer multiple of sim_dt
     seed = 0                              # seeds every random choice of the run
@@ -64,6 +67,7 @@ from sim.world import WorldConfig
 __all__ = [
     "DENSITY_KINDS",
     "MAX_FPS",
+    "RUN_UNTIL",
     "SHARED_LAW_PARAMETERS",
     "VIDEO_SIDES",
     "ControllerSpec",
@@ -79,6 +83,9 @@ __all__ = [
 
 DENSITY_KINDS = ("uniform", "gaussian-mixture")
 """The densities φ a scenario can name."""
+
+RUN_UNTIL = ("duration", "converged")
+"""When a run ends: after ``run.duration``, or once the swarm has converged (Theorem 2), at most then."""
 
 SHARED_LAW_PARAMETERS = ("gain", "max_speed")
 """The parameters every control law takes; a scenario writes them in ``[controller]`` itself."""
@@ -186,6 +193,9 @@ class RunSpec:
     seed: int = WorldConfig.seed
     sensing: str = WorldConfig.sensing
     rays: int = WorldConfig.rays
+    until: str = "duration"
+    converged_speed: float = 1e-3
+    converged_hold: float = 10.0
 
 
 @dataclass(frozen=True)
