@@ -87,6 +87,10 @@ class LocalView:
         j with ‖x_j − x_i‖ ≤ r_i + R_max + reach.  Eq. (12) alone is ``reach = 0``;
         a law that lets robots move in the same period needs the robots that can
         meet C_i within one step of each (see :func:`view_reach`).
+    clearance : float
+        The radius of the robot's body: how close its centre can come to ∂A (0 for a
+        point robot, as in the paper).  A law that plans exact steps keeps its centre
+        this far from the walls, where contact would move it off the plan.
 
     Whether x_i lies on ∂A, and the tangent there (eqs. 30-31), is read from
     the robot's own visibility polygon: a robot on ∂A is a vertex of VP_i,
@@ -108,6 +112,7 @@ class LocalView:
     period: float | None = None
     clock: int | None = None
     reach: float = 0.0
+    clearance: float = 0.0
 
 
 class Controller(Protocol):
@@ -140,12 +145,14 @@ def local_view(
     period: float | None = None,
     clock: int | None = None,
     reach: float = 0.0,
+    clearance: float = 0.0,
 ) -> LocalView:
     """Robot i's local view, built from the global state by the world (never by a controller).
 
     ``period`` is the control period over which the world holds u_i (``None``: not given),
-    ``clock`` the number of periods elapsed, and ``reach`` how far beyond r_i + R_max
-    (eq. 12) the robot hears its neighbours (:func:`view_reach`).
+    ``clock`` the number of periods elapsed, ``reach`` how far beyond r_i + R_max
+    (eq. 12) the robot hears its neighbours (:func:`view_reach`), and ``clearance`` the
+    radius of its body.
 
     Examples
     --------
@@ -157,7 +164,7 @@ def local_view(
     x = np.asarray(positions, dtype=float)
     r = effective_radii(env, radii)
     d = np.hypot(*(x - x[i]).T)
-    extra = (_check_period(period), _check_clock(clock), _check_reach(reach))
+    extra = (_check_period(period), _check_clock(clock), _check_reach(reach), _check_reach(clearance))
     return _view(env, x, r, i, d, density, visibilities, *extra)
 
 
@@ -187,7 +194,9 @@ def _check_reach(reach) -> float:
     return float(reach)
 
 
-def _view(env, x, r, i, d, density, visibilities, period=None, clock=None, reach=0.0) -> LocalView:
+def _view(
+    env, x, r, i, d, density, visibilities, period=None, clock=None, reach=0.0, clearance=0.0
+) -> LocalView:
     r_max = float(r.max())
     mask = d <= r[i] + r_max + reach
     mask[i] = False
@@ -212,14 +221,15 @@ def _view(env, x, r, i, d, density, visibilities, period=None, clock=None, reach
         period=period,
         clock=clock,
         reach=reach,
+        clearance=clearance,
     )
 
 
 def local_views(
-    env, positions, radii, density=None, visibilities=None, period=None, clock=None, reach=0.0
+    env, positions, radii, density=None, visibilities=None, period=None, clock=None, reach=0.0, clearance=0.0
 ) -> list[LocalView]:
     """All n local views, sharing one visibility computation per robot (the rest as in :func:`local_view`)."""
-    extra = (_check_period(period), _check_clock(clock), _check_reach(reach))
+    extra = (_check_period(period), _check_clock(clock), _check_reach(reach), _check_reach(clearance))
     x, r = validate_robots(env, positions, radii)
     r = effective_radii(env, r)
     density = as_density(env, density)

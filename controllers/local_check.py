@@ -75,6 +75,7 @@ from sim.geometry.union import Packed, pack
 from sim.geometry.visibility import Visibility
 from sim.geometry.visibility_bound import (
     bounded_visibility,
+    clearance_parameter,
     exclusive_area,
     exclusive_boundary,
     exit_parameter,
@@ -282,6 +283,9 @@ def clip_to_view(view: LocalView, step: np.ndarray) -> np.ndarray:
     """The end of the move x → x + step, stopped where the segment leaves VP(x) (so it stays in A).
 
     VP(x) is star-shaped about x, so the segment leaves it at most once, through a wall piece.
+    A robot whose body has a radius (``view.clearance``) stops where its centre would come
+    that close to ∂VP(x), hence to ∂A: a planned step that the walls would cut short is not
+    taken, so the step the world realises is the step that was certified.
 
     Examples
     --------
@@ -294,7 +298,18 @@ def clip_to_view(view: LocalView, step: np.ndarray) -> np.ndarray:
     x = view.position
     if not np.any(step):
         return x.copy()
-    t = exit_parameter(view.visibility.vertices, x[0], x[1], step[0], step[1])
+    v = view.visibility.vertices
+    t = exit_parameter(v, x[0], x[1], step[0], step[1])
+    if view.clearance > 0:
+        # a robot with a body: its centre stays that far from ∂A (kept from every edge of VP);
+        # one already that close to a wall slides along it, as eqs. (30-31) slide it on ∂A
+        for _ in range(2):
+            tc, side = clearance_parameter(v, x[0], x[1], step[0], step[1], view.clearance)
+            if tc > 0.0:
+                break
+            n = np.array(side)
+            step = step - (step @ n) * n
+        t = min(exit_parameter(v, x[0], x[1], step[0], step[1]), tc)
     return x + min(1.0, t) * step
 
 

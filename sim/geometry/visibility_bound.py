@@ -45,7 +45,14 @@ from sim.geometry.kernels import exclusive_pieces, in_closed_domain, sweep, unif
 from sim.geometry.union import Packed
 from sim.geometry.visibility import Visibility
 
-__all__ = ["bounded_visibility", "exclusive_area", "exclusive_boundary", "exit_parameter", "ring_arrays"]
+__all__ = [
+    "bounded_visibility",
+    "clearance_parameter",
+    "exclusive_area",
+    "exclusive_boundary",
+    "exit_parameter",
+    "ring_arrays",
+]
 
 
 @numba.njit(cache=True)
@@ -77,6 +84,87 @@ def exit_parameter(V, px, py, dx, dy):
         if 0.0 <= u <= 1.0 and 1e-12 < t < best:
             best = t
     return best
+
+
+@numba.njit(cache=True)
+def _ray_capsule(px, py, dx, dy, ax, ay, bx, by, c):
+    """The least t ≥ 0 at which p + t·d enters the capsule of radius c about [a, b] (inf if never)."""
+    best = np.inf
+    aa = dx * dx + dy * dy
+    for qx, qy in ((ax, ay), (bx, by)):
+        fx = px - qx
+        fy = py - qy
+        bb = fx * dx + fy * dy
+        cc = fx * fx + fy * fy - c * c
+        disc = bb * bb - aa * cc
+        if disc >= 0.0 and aa > 0.0:
+            t = (-bb - math.sqrt(disc)) / aa
+            if 0.0 <= t < best:
+                best = t
+    ex = bx - ax
+    ey = by - ay
+    ll = math.hypot(ex, ey)
+    if ll == 0.0:
+        return best
+    ux = ex / ll
+    uy = ey / ll
+    nd = -uy * dx + ux * dy
+    if nd == 0.0:
+        return best
+    npa = -uy * (px - ax) + ux * (py - ay)
+    for side in (c, -c):
+        t = (side - npa) / nd
+        if 0.0 <= t < best:
+            s = ux * (px + t * dx - ax) + uy * (py + t * dy - ay)
+            if 0.0 <= s <= ll:
+                best = t
+    return best
+
+
+@numba.njit(cache=True)
+def clearance_parameter(V, px, py, dx, dy, c):
+    """(the least t ≥ 0 at which p + t·d comes within c of an edge of the ring V, or inf; blocking side).
+
+    An edge p is already within c of does not stop a move away from it (or along it),
+    and stops at t = 0 a move toward it; the second value is then the unit vector from
+    that edge to p (the side the move must not go against), else (0, 0).  With V a
+    visibility polygon VP(p), keeping c from every edge of VP (walls and frontiers)
+    keeps c from ∂A: a wall point nearer than c to a point q of VP is either on ∂VP or
+    beyond ∂VP along a segment shorter than c.
+
+    Examples
+    --------
+    >>> square = np.array([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)])
+    >>> t, _side = clearance_parameter(square, 0.5, 0.5, 1.0, 0.0, 0.1)
+    >>> round(float(t), 12)
+    0.4
+    >>> clearance_parameter(square, 0.95, 0.5, 1.0, 0.0, 0.1)  # within 0.1 of x = 1, moving at it
+    (0.0, (-1.0, 0.0))
+    """
+    best = np.inf
+    k = V.shape[0]
+    for s in range(k):
+        ax = V[s, 0]
+        ay = V[s, 1]
+        bx = V[(s + 1) % k, 0]
+        by = V[(s + 1) % k, 1]
+        ex = bx - ax
+        ey = by - ay
+        ll = ex * ex + ey * ey
+        t = 0.0 if ll == 0.0 else min(1.0, max(0.0, ((px - ax) * ex + (py - ay) * ey) / ll))
+        vx = px - (ax + t * ex)
+        vy = py - (ay + t * ey)
+        # a relative 1e-9: a robot stopped at distance c by an earlier step is at c up to round-off
+        if vx * vx + vy * vy <= (c * (1.0 + 1e-9)) ** 2:
+            # toward the edge by more than 1e-9 rad: a move along it, slid there, is not blocked
+            if vx * dx + vy * dy < -1e-9 * math.hypot(vx, vy) * math.hypot(dx, dy):
+                n = math.hypot(vx, vy)
+                return 0.0, (vx / n, vy / n)
+            continue
+        t = _ray_capsule(px, py, dx, dy, ax, ay, bx, by, c)
+        if t < best:
+            best = t
+    return best, (0.0, 0.0)
 
 
 def ring_arrays(vis: Visibility):

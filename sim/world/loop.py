@@ -44,7 +44,7 @@ from sim.errors import InvalidParameter, InvalidRobots, WorldError
 from sim.geometry import Density, Environment, cells, coverage, max_coverage
 from sim.geometry.visibility import visibility
 from sim.io import atomic_write_text
-from sim.world.mjcf import DEFAULT_OPTIONS, MJCFOptions, build, check_robots
+from sim.world.mjcf import DEFAULT_OPTIONS, MJCFOptions, build, check_robots, resolved
 from sim.world.raycast import RaySensor
 from sim.world.recording import Recording
 
@@ -252,6 +252,7 @@ class World:
         self._vis_cache = None  # (positions, analytic VPs) of the last analytic sensing
         # how far beyond eq. (12) the robots hear, as the law asks
         self._reach = view_reach(controller, config.ctrl_dt, float(effective_radii(env, r).max()))
+        self._body = resolved(env, options).robot_radius  # how close a robot's centre comes to a wall
         self.timing = StepTiming()
         self._first_warning: dict = {}
         self.reset()
@@ -346,7 +347,16 @@ class World:
         density = self.config.density
         for i in range(self.n):
             view = local_view(
-                self.env, x, self.radii, i, density, vis, self.config.ctrl_dt, self.steps, self._reach
+                self.env,
+                x,
+                self.radii,
+                i,
+                density,
+                vis,
+                self.config.ctrl_dt,
+                self.steps,
+                self._reach,
+                self._body,
             )
             ui = np.asarray(self.controller(view), dtype=float)
             if ui.shape != (2,) or not np.isfinite(ui).all():
