@@ -91,6 +91,7 @@ __all__ = [
     "clip_to_view",
     "contribution",
     "escape_direction",
+    "known_discs",
     "must_wait",
     "neighbourhood",
     "priority",
@@ -176,38 +177,30 @@ def must_wait(
     above = near[(theirs > mine) | ((theirs == mine) & (ids > view.index))]
     if len(above) == 0 or not idle_stays:
         return len(above) > 0
-    return not all(surely_idle(view, k, radius, radii) for k in above)
+    known = known_discs(view, radius, radii)
+    return not all(surely_idle(known, k + 1, 0.5 * view.r_inf) for k in above)
 
 
-def surely_idle(view: LocalView, k: int, radius: float, radii: np.ndarray) -> bool:
-    """Does neighbour k certainly contribute nothing: is its disc inside the union of the others robot i knows?
+def known_discs(view: LocalView, radius: float, radii: np.ndarray) -> Packed:
+    """Every disc robot i knows, packed: its own at 0, neighbour k at k + 1 (radii as the law treats them)."""
+    return pack([view.visibility, *view.neighbour_visibility], [radius, *(float(r) for r in radii)])
 
-    Robot i knows its own disc and its neighbours' (radii ``radii``, its own ``radius``);
-    more discs can only cover more, so an empty exclusive region here is empty for k's
-    own, wider knowledge too.  A neighbour whose position no known disc covers contributes
-    (the points near it are its alone), which settles most cases without the area.
+
+def surely_idle(known: Packed, k: int, scale: float) -> bool:
+    """Does disc k of ``known`` certainly contribute nothing: is it inside the union of the other known discs?
+
+    More discs can only cover more, so an empty exclusive region among the discs robot i
+    knows is empty for k's own, wider knowledge too.  A disc whose centre no other disc
+    covers contributes (the points near its centre are its alone), which settles most
+    cases without the area.  ``scale`` is of the order of diam A (the side tests).
     """
-    xk = view.neighbour_positions[k]
-    rk = float(radii[k])
-    vis = [view.visibility, *view.neighbour_visibility]
-    rads = np.concatenate([[radius], np.asarray(radii, float)])
-    centres = np.vstack([view.position, view.neighbour_positions])
-    dist = np.hypot(centres[:, 0] - xk[0], centres[:, 1] - xk[1])
-    # the discs that can cover part of C_k, and k itself (at place k + 1)
-    meet = np.flatnonzero(dist < rads + rk)
-    covers_centre = [
-        m
-        for m in meet
-        if m != k + 1
-        and dist[m] < rads[m]
-        and in_polygon(xk[0], xk[1], vis[m].vertices, 0, len(vis[m].vertices))
-    ]
-    if not covers_centre:
+    p = known
+    d = np.hypot(p.cx - p.cx[k], p.cy - p.cy[k])
+    covering = np.flatnonzero(d < p.cr)
+    if not any(m != k and in_polygon(p.cx[k], p.cy[k], p.V, p.vstart[m], p.vstart[m + 1]) for m in covering):
         return False
-    p = pack([vis[m] for m in meet], rads[meet])
-    at = int(np.flatnonzero(meet == k + 1)[0])
-    others = np.array([q for q in range(len(meet)) if q != at], dtype=np.int64)
-    return exclusive_area(p, at, others, 0.5 * view.r_inf, None)[1] == 0
+    others = np.delete(np.arange(len(p.cx), dtype=np.int64), k)
+    return exclusive_area(p, k, others, scale, None)[1] == 0
 
 
 @dataclass(frozen=True, eq=False)

@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 import controllers
-from controllers.base import local_views
+from controllers.base import local_views, view_reach
 from controllers.visibility_power import VisibilityPowerController
 from sim.errors import InvalidParameter
 from sim.geometry.environment import Environment
@@ -167,21 +167,35 @@ def bench_control(repeats: int = 10) -> list[dict]:
     for n in (30, 100):
         env, x, r = _robots(n)
         laws = {
-            "cells + n control vectors": VisibilityPowerController(),
-            # the opt-in step check: each robot scores its step against the exact local H
-            "cells + n control vectors, line search": VisibilityPowerController(line_search=True, env=env),
+            "cells + n control vectors": VisibilityPowerController(escape=False),
+            # the opt-in step check on local data only (controllers.local_check), robots taking turns
+            "cells + n control vectors, line search": VisibilityPowerController(
+                line_search=True, escape=False
+            ),
+            # what a user scenario gets with line_search = true: escape is on by default
+            "cells + n control vectors, escape + line search": VisibilityPowerController(line_search=True),
+            # every robot checks its step every period: the check's full cost
+            "cells + n control vectors, escape + line search, no turns": VisibilityPowerController(
+                line_search=True, take_turns=False
+            ),
         }
+        plain = None
         for what, law in laws.items():
+            reach = view_reach(law, 0.05, float(np.max(r)))
 
-            def step(env=env, x=x, r=r, law=law):
+            def step(env=env, x=x, r=r, law=law, reach=reach):
                 # one visibility polygon per robot per step, shared by the cells and the views,
                 # as the world loop does
                 vis = [visibility(env, p) for p in x]
                 cells(env, x, r, vis)
-                return [law(v) for v in local_views(env, x, r, visibilities=vis, period=0.05)]
+                views = local_views(env, x, r, visibilities=vis, period=0.05, clock=0, reach=reach)
+                return [law(v) for v in views]
 
             wall, cpu = _both(step, repeats)
-            rows.append({"what": what, "n": n, "wall_ms": 1e3 * wall, "cpu_ms": 1e3 * cpu})
+            plain = cpu if plain is None else plain
+            rows.append(
+                {"what": what, "n": n, "wall_ms": 1e3 * wall, "cpu_ms": 1e3 * cpu, "cpu_ratio": cpu / plain}
+            )
     rows.extend(_tessellation_comparison(repeats))
     return rows
 
