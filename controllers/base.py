@@ -164,7 +164,12 @@ def local_view(
     x = np.asarray(positions, dtype=float)
     r = effective_radii(env, radii)
     d = np.hypot(*(x - x[i]).T)
-    extra = (_check_period(period), _check_clock(clock), _check_reach(reach), _check_reach(clearance))
+    extra = (
+        _check_period(period),
+        _check_clock(clock),
+        _check_reach(reach),
+        _check_reach(clearance, "clearance"),
+    )
     return _view(env, x, r, i, d, density, visibilities, *extra)
 
 
@@ -188,9 +193,9 @@ def _check_clock(clock) -> int | None:
     return int(clock)
 
 
-def _check_reach(reach) -> float:
+def _check_reach(reach, key: str = "reach") -> float:
     if isinstance(reach, bool) or not isinstance(reach, numbers.Real) or not (0 <= reach < math.inf):
-        raise InvalidParameter("local view", "reach", f"must be a finite length >= 0, got {reach!r}")
+        raise InvalidParameter("local view", key, f"must be a finite length >= 0, got {reach!r}")
     return float(reach)
 
 
@@ -229,7 +234,12 @@ def local_views(
     env, positions, radii, density=None, visibilities=None, period=None, clock=None, reach=0.0, clearance=0.0
 ) -> list[LocalView]:
     """All n local views, sharing one visibility computation per robot (the rest as in :func:`local_view`)."""
-    extra = (_check_period(period), _check_clock(clock), _check_reach(reach), _check_reach(clearance))
+    extra = (
+        _check_period(period),
+        _check_clock(clock),
+        _check_reach(reach),
+        _check_reach(clearance, "clearance"),
+    )
     x, r = validate_robots(env, positions, radii)
     r = effective_radii(env, r)
     density = as_density(env, density)

@@ -531,7 +531,9 @@ class VisibilityPowerController:
         g, reach = self._hood_gradient(view, hood)
         speed = cap(r_i) / period
         u = scaled_to(self._command(view, g, reach), speed)
-        if not np.any(u) or (self.escape and _negligible(g, view)):
+        if not np.any(u) or _negligible(g, view):
+            # a round-off gradient (a disc inside U) is no reason to move: a waiting neighbour
+            # counted on this robot standing still (controllers.local_check.surely_idle)
             return self._escape(view, hood, speed)
         old, _ = contribution(view, hood)
         found, last = certified_step(view, u, hood, old, self.max_halvings)

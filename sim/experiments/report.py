@@ -81,7 +81,36 @@ def markdown(report: dict) -> str:
         if c["detail"]:
             lines.append(f"- **{c['id']}**: {c['detail']}")
     lines += _studies(report) + _fig19_and_table1(report) + _tessellation_and_figures(report)
+    lines += _extension(report)
     return "\n".join(lines) + "\n"
+
+
+def _extension(report: dict) -> list[str]:
+    """The extension study (:mod:`sim.experiments.extension`): not a claim of the paper."""
+    rows = report.get("extension") or []
+    if not rows:
+        return []
+    lines = [
+        "",
+        "## Extension (not a claim of the paper): packed starts, with and without escape",
+        "",
+        "The robots of each study on its environment, released packed (`depot`: around the study's "
+        "first start; `corner`: in the corner of A nearest its bounding box's lower left), the law on "
+        "local data only; `escape` lets a robot that contributes nothing move until it does "
+        "(`controllers.local_check`).  Each run stops once the swarm is still (`run.until = "
+        '"converged"`) or at its cap.',
+        "",
+        "| Study | Start | Escape | H/C_max | still at (s) | t (s) | idle at start | idle at end | "
+        "largest drop |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        still = "-" if r["converged_at"] is None else f"{r['converged_at']:.1f}"
+        lines.append(
+            f"| {r['study']} | {r['start']} | {r['escape']} | {percent(r['ratio'])} | {still} | "
+            f"{r['simulated_seconds']:.1f} | {r['idle_start']} | {r['idle_end']} | {r['largest_drop']:.1e} |"
+        )
+    return lines
 
 
 def _studies(report: dict) -> list[str]:

@@ -16,10 +16,15 @@ table, every claim of Section 4 next to our number and whether it is met, and th
 (``OUT/figures``), which its ``figures`` hook draws (the command line passes
 :func:`sim.viz.report_figures.draw_report_figures`).
 
+It also runs an extension study that is not a claim of the paper (:mod:`sim.experiments.extension`):
+packed starts on the bundled environments, with and without the escape of idle robots, reported
+after the claims.
+
 Quick mode (what CI runs, at most 90 s on two cores) is the same pipeline, coarser: every run at
-ctrl_dt = 0.1 s and at most 20 s simulated (25 s for studies 4 and 5), Fig. 19 at k = 0.5, 0.75,
-1.0, 1.25, 1.5 only, H recorded every second control step, and no placement-sensitivity or
-probe runs.
+ctrl_dt = 0.1 s and at most 20 s simulated (60 s for studies 4 and 5: taking turns, the 15 packed
+robots of study 4 need that long to cross the passage), Fig. 19 at k = 0.5, 0.75, 1.0, 1.25, 1.5
+only, H recorded every second control step, no placement-sensitivity or probe runs, and the
+extension study on the study-3 environment only.
 Its numbers are those of shorter runs and can differ from the full mode's; the report says which
 mode made it.
 """
@@ -35,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from sim.experiments.bench import median_seconds
+from sim.experiments.extension import extension_rows, extension_tasks
 from sim.experiments.report import PAPER, Claim, percent, write_report
 from sim.experiments.scenario import ASSETS, load_scenario
 from sim.experiments.sweep import RunTask, load_spec, parse_spec, run_tasks
@@ -70,7 +76,7 @@ STUDIES = ("study1", "study2", "study3", "study3-geodesic", "study4", "study5")
 QUICK_K = [0.5, 0.75, 1.0, 1.25, 1.5]
 """The k of Fig. 19 in quick mode."""
 
-QUICK = {"ctrl_dt": 0.1, "duration": 20.0, "duration_long": 25.0, "record_every": 2}
+QUICK = {"ctrl_dt": 0.1, "duration": 20.0, "duration_long": 60.0, "record_every": 2}
 """Quick-mode settings (see the module docstring)."""
 
 STUDY1_RIGHT_PART_X = 1.202
@@ -537,7 +543,7 @@ def _table1(report: dict, out: Path, tasks, placements) -> list[Claim]:
     return claims
 
 
-def _analyse(out: Path, studies, fig19, table1, placements, bound) -> tuple[dict, FigureData]:
+def _analyse(out: Path, studies, fig19, table1, placements, bound, extension) -> tuple[dict, FigureData]:
     """The report (every number and claim) from the stored runs, and what its figures show."""
     report: dict = {"studies": {}}
     loaded = {}
@@ -559,6 +565,7 @@ def _analyse(out: Path, studies, fig19, table1, placements, bound) -> tuple[dict
         *_table1(report, out, table1, placements),
     ]
     report["claims"] = [c.as_dict() for c in claims]
+    report["extension"] = extension_rows([(t, *_load(out, t)[1:]) for t in extension])
     data = FigureData(
         studies={name: rec for name, (_, rec, _) in loaded.items()},
         geodesic_times=geodesic_times,
@@ -595,6 +602,7 @@ def reproduce(
     table1 = _table1_tasks(quick)
     placements = [] if quick else _placement_tasks()
     bound = [] if quick else load_spec(ASSETS / "sweeps" / "study1-bound.toml").tasks()
+    extension = extension_tasks(quick, QUICK["record_every"] if quick else 1)
     # The 30-robot studies first: the longest runs start early and the pool ends evenly.
     order = [
         studies["study1"],
@@ -604,9 +612,10 @@ def reproduce(
         *table1,
         *fig19,
         *placements,
+        *extension,
     ]
     results = run_tasks(order, out, workers=workers, scheduler=scheduler, progress=progress)
-    report, data = _analyse(out, studies, fig19, table1, placements, bound)
+    report, data = _analyse(out, studies, fig19, table1, placements, bound, extension)
     directory = out / "figures"
     if figures is not None:
         figures(data, directory)

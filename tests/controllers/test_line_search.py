@@ -1,10 +1,11 @@
-"""The opt-in step check of the paper's law (``VisibilityPowerController(line_search=True)``).
+"""The opt-in step check of the paper's law, on local data only (``line_search=True``, ``controllers.local_check``).
 
 Theorem 1 makes H non-decreasing for the continuous law (eq. 32); a law sampled every control
-period can step over a kink of H.  The line search halves robot i's step until its own exact local
-objective does not fall (neighbours held fixed).  The oracles here are the global H of
-``sim.geometry.union.coverage`` over all robots, and for ΔH_i itself brute-force visibility polygons
-(``tests/oracle.py``) with shapely polygon unions and closed-form disc-polygon areas.
+period can step over a kink of H.  The check certifies robot i's step from its view alone (a lower
+bound of its contribution after the step, from VP_i), and the robots take turns so that their
+certified gains add up.  The oracles are the map: the global H of ``sim.geometry.union.coverage``
+with the true visibility at the new positions, and for ΔH_i brute-force visibility polygons
+(``tests/support/oracle.py``) with shapely unions and closed-form disc-polygon areas.
 """
 
 from __future__ import annotations
@@ -17,13 +18,14 @@ import numpy as np
 import pytest
 import shapely
 
-from controllers.base import local_view, local_views
+import controllers
+from controllers.base import local_view, local_views, view_reach
+from controllers.local_check import priority, round_off, step_cap
 from controllers.rollout import rollout
 from controllers.visibility_power import VisibilityPowerController, local_step_gain
 from sim.experiments.scenario import parse_scenario
 from sim.geometry.environment import Environment
-from sim.geometry.union import coverage, gaussian_mixture
-from sim.world.loop import World, WorldConfig
+from sim.geometry.union import coverage, effective_radii, gaussian_mixture
 from tests.support.catalogue import environment
 from tests.support.oracle import circle_polygon_area
 from tests.support.oracle import visibility_polygon as oracle_vp
@@ -53,7 +55,7 @@ STUDY5 = Environment(
 )
 STUDY5_X = [(0.3, 0.3), (1.2, 0.5)]
 STUDY5_R = [math.inf, math.inf]
-STUDY5_LAW = dict(gain=10.0, max_speed=0.3, max_turn_rate=1.0)
+STUDY5_LAW = dict(gain=10.0, max_speed=0.3, max_turn_rate=1.0, escape=False)
 
 # H is a Green's-theorem sum of O(100) terms with coordinates O(3): its round-off is ~1e-15; 1e-12
 # leaves a wide margin yet is 1e-7 of the drops the plain law makes in the same runs.
@@ -64,8 +66,13 @@ def _drops(h) -> np.ndarray:
     return -np.diff(np.asarray(h))
 
 
-def _law(env, **kw) -> VisibilityPowerController:
-    return VisibilityPowerController(**(STUDY5_LAW | kw), env=env)
+def _law(**kw) -> VisibilityPowerController:
+    return VisibilityPowerController(**(STUDY5_LAW | kw))
+
+
+def _views(env, x, r, law, dt=0.1, clock=0):
+    reach = view_reach(law, dt, float(effective_radii(env, r).max()))
+    return local_views(env, x, r, period=dt, clock=clock, reach=reach)
 
 
 # -- (a) study 5: the kink at y = 1.05 ---------------------------------------------------------------
@@ -73,57 +80,50 @@ def _law(env, **kw) -> VisibilityPowerController:
 
 def test_study5_rollout_is_monotone_with_line_search_and_not_without():
     dt, steps = 0.1, 300  # 30 s as in the scenario
-    plain = rollout(STUDY5, STUDY5_X, STUDY5_R, _law(STUDY5), steps=steps, dt=dt)
-    checked = rollout(STUDY5, STUDY5_X, STUDY5_R, _law(STUDY5, line_search=True), steps=steps, dt=dt)
+    plain = rollout(STUDY5, STUDY5_X, STUDY5_R, _law(), steps=steps, dt=dt)
+    checked = rollout(STUDY5, STUDY5_X, STUDY5_R, _law(line_search=True), steps=steps, dt=dt)
     # the failure the check exists for: measured 1.25e-2 (robot 2 overshooting the kink at y = 1.05)
     assert _drops(plain.coverage).max() > 1e-3
-    # two unlimited robots: each is the other's neighbour, so ΔH_i is exact; measured: H never falls
+    # measured: H never falls (the largest change down is 0)
     assert _drops(checked.coverage).max() <= ROUND_OFF
-    assert checked.coverage[-1] >= 0.995  # measured 1.0 (reached at t ≈ 10.6 s)
+    # Without the map a robot cannot count what a move would show behind a frontier, and here
+    # every way up also hides floor the other robot cannot see: the certified law stops at
+    # 92.4 % (the plain law reaches 100 %, through falls of H).
+    assert checked.coverage[-1] >= 0.92
 
 
 def test_study5_world_is_monotone_with_line_search_and_not_without():
+    from sim.world.loop import World, WorldConfig  # here: the other tests need no MuJoCo
+
     config = WorldConfig(sim_dt=0.005, ctrl_dt=0.05)
-    plain = World(STUDY5, STUDY5_X, STUDY5_R, _law(STUDY5), config=config).run(30.0)
-    checked = World(STUDY5, STUDY5_X, STUDY5_R, _law(STUDY5, line_search=True), config=config).run(30.0)
-    assert _drops(plain.coverage).max() > 1e-3  # measured 5.6e-3 (5 drops above 1e-4)
-    # The check predicts the kinematic step x + τu; MuJoCo's velocity actuators realise it only
-    # approximately, so no round-off bound holds here.  Measured: no drop at all; 1e-4 is the
-    # required bound (as for Theorem 1), 50 times below the plain law's drop.
-    assert _drops(checked.coverage).max() < 1e-4
-    assert checked.coverage[-1] >= 0.995  # measured 1.0
+    plain = World(STUDY5, STUDY5_X, STUDY5_R, _law(), config=config).run(30.0)
+    checked = World(STUDY5, STUDY5_X, STUDY5_R, _law(line_search=True), config=config).run(30.0)
+    assert _drops(plain.coverage).max() > 1e-3  # measured 1.2e-2
+    # The world moves each robot at u from the start of the period and the check keeps robot
+    # bodies off the walls, so the certified step is the step taken: measured, H never falls.
+    assert _drops(checked.coverage).max() <= ROUND_OFF
+    assert checked.coverage[-1] >= 0.92  # measured 0.924, as in the rollout
 
 
-def test_study5_halves_the_step_that_crosses_the_kink():
-    """Just below y = 1.05 the full step overshoots the kink: the returned u is exactly half of the law's."""
-    plain = _law(STUDY5)
-    checked = _law(STUDY5, line_search=True)
+def test_study5_below_the_kink_the_full_step_is_refused():
+    """Just below y = 1.05 the full step overshoots the kink: the law takes a certified step instead."""
+    plain = _law()
+    checked = _law(line_search=True, take_turns=False)
     # robot 2 at 0.0005 below the partition's top face, moving up at 0.3 with τ = 0.1
-    view = local_views(STUDY5, [(0.4704, 0.1796), (2.915, 1.0495)], STUDY5_R, period=0.1)[1]
+    view = _views(STUDY5, [(0.4704, 0.1796), (2.915, 1.0495)], STUDY5_R, checked)[1]
     u = plain(view)
-    assert local_step_gain(STUDY5, view, view.position + 0.1 * u) < 0  # the full step lowers H
-    assert np.array_equal(checked(view), 0.5 * u)
-    assert local_step_gain(STUDY5, view, view.position + 0.05 * u) >= 0
-    # with no halving (and no slide) allowed the robot waits
-    strict = dataclasses.replace(checked, max_halvings=0, slide=False)
-    assert np.array_equal(strict(view), np.zeros(2))
+    assert local_step_gain(STUDY5, view, view.position + 0.1 * u) < 0  # the full step lowers H (map)
+    v = checked(view)
+    assert not np.array_equal(v, u) and np.any(v)
+    assert local_step_gain(STUDY5, view, view.position + 0.1 * v) >= 0  # measured +3.8e-4
 
 
-def test_a_robot_on_the_kink_slides_along_it():
-    """0.1 µm below y = 1.05 every step up, down to 1/256 of it, crosses the kink into falling H.
-
-    Without the slide the robot would stop for good; with it, it moves along the kink line y = 1.05
-    (the gradient jumps across it in y only) and H rises, by the oracle's polygon unions.
-    """
-    x = [(0.4704, 0.1796), (2.915, 1.05 - 1e-7)]
-    view = local_views(STUDY5, x, STUDY5_R, period=0.1)[1]
-    assert np.array_equal(_law(STUDY5, line_search=True, slide=False)(view), np.zeros(2))
-    u = _law(STUDY5, line_search=True)(view)
-    assert u[0] > 0.01 and abs(u[1]) < 1e-5 * u[0]  # along the kink: |u_y| / u_x measured 7e-6
-    other = oracle_vp(STUDY5, x[0])[0]
-    before = shapely.union(oracle_vp(STUDY5, x[1])[0], other).area
-    after = shapely.union(oracle_vp(STUDY5, np.add(x[1], 0.1 * u))[0], other).area
-    assert after - before > 1e-6  # measured 1.3e-5 |A|; shapely's round-off is ~1e-15
+def test_the_certified_step_needs_no_map():
+    """The law has no map to read: its only input is the view (Remark 3, Assumption 2)."""
+    fields = {f.name for f in dataclasses.fields(VisibilityPowerController)}
+    assert "env" not in fields
+    with pytest.raises(ValueError, match="unknown parameter 'env'"):
+        controllers.make("visibility-power", {"line_search": True, "env": STUDY5})
 
 
 # -- ΔH_i against independent geometry ----------------------------------------------------------------
@@ -156,28 +156,15 @@ def test_local_step_gain_matches_closed_form_disc_areas_for_one_robot():
     assert local_step_gain(env, view, target) == pytest.approx(expected, abs=1e-12)
 
 
-# -- (b) the per-robot guarantee on catalogue environments -------------------------------------------
-
-
-def _hidden(now, nxt, r, i) -> bool:
-    """Whether robot i's disc after the move meets the disc of a robot outside its B_c^i (eq. 12)."""
-    d_old = np.hypot(*(now - now[i]).T)
-    d_new = np.hypot(*(now - nxt[i]).T)
-    return bool(np.any((d_new < r[i] + r) & (d_old > r[i] + r.max())))
+# -- (b) the guarantee on catalogue environments --------------------------------------------------------
 
 
 def _lowering_moves(env, run, r) -> tuple[int, int]:
-    """(moves that lowered the global H, moves checked): robot i's move alone, all others held fixed.
-
-    Moves whose new disc meets a robot outside B_c^i are skipped: they are outside the check's
-    assumption (module notes of controllers.visibility_power).
-    """
+    """(moves that lowered the global H, moves checked): robot i's move alone, all others held fixed."""
     lowering = checked = 0
     for k in range(len(run.coverage) - 1):
         now, nxt = run.positions[k], run.positions[k + 1]
         for i in np.flatnonzero(np.any(now != nxt, axis=1)):
-            if _hidden(now, nxt, r, i):
-                continue
             alone = now.copy()
             alone[i] = nxt[i]
             checked += 1
@@ -185,32 +172,58 @@ def _lowering_moves(env, run, r) -> tuple[int, int]:
     return lowering, checked
 
 
+def _conflicting_movers(run, r, cap) -> int:
+    """Pairs of robots that moved in the same period although their discs could meet (turn-taking's rule)."""
+    bad = 0
+    for k in range(len(run.coverage) - 1):
+        now, nxt = run.positions[k], run.positions[k + 1]
+        step = np.hypot(*(nxt - now).T)
+        movers = np.flatnonzero(step > 0)
+        for a in movers:
+            for b in movers[movers > a]:
+                # both steps at most the cap; the rule keeps them r_a + r_b + S_a + S_b apart
+                bad += np.hypot(*(now[a] - now[b])) < r[a] + r[b] + cap(r[a]) + cap(r[b])
+    return bad
+
+
 @pytest.mark.parametrize("name", ["square", "L", "comb", "spiral", "collinear"])
 def test_catalogue_rollouts_with_line_search(name):
     """An aggressive sampled law (gain 10, τ = 0.1, no turn-rate cap) with and without the check.
 
-    The check guarantees, per robot, that its own move alone (the others held fixed) does not lower
-    the global H, provided every disc its new disc meets belongs to a robot of B_c^i.  Simultaneous
-    moves can still interact (two robots claiming the same uncovered area): the joint step is not
-    guaranteed.  Measured over 9 catalogue rooms x 100 steps: the plain law drops H by up to 6e-2;
-    with the check the joint drop is at most 2e-4 (L, 39 drops) and nil in 6 rooms; of 3752 moves,
-    39 met a robot outside B_c^i (31 in comb, where the largest disc sits tangent to robot 4's, on
-    the edge of B_c^4), and those lowered H by up to 6e-6; no other move lowered H by more than 3e-16.
+    Measured over the 5 rooms x 100 steps: the plain law drops H by up to 6e-2; with the check H
+    never falls, no single move lowers H (by the map), and no two robots whose discs could meet
+    move in the same period.
     """
     env = environment(name)
     x, r = random_configuration(env, np.random.default_rng(2015), n_max=6)
-    kw = dict(gain=10.0, max_speed=0.3, max_turn_rate=math.inf)
+    r = effective_radii(env, r)
+    kw = dict(gain=10.0, max_speed=0.3, max_turn_rate=math.inf, escape=False)
     dt, steps = 0.1, 100
     plain = rollout(env, x, r, VisibilityPowerController(**kw), steps=steps, dt=dt)
-    law = VisibilityPowerController(**kw, line_search=True, env=env)
+    law = VisibilityPowerController(**kw, line_search=True)
     run = rollout(env, x, r, law, steps=steps, dt=dt)
     assert _drops(plain.coverage).max() > 1e-4  # the law without the check does fall here
-    # the oracle can fail: without the check, single moves do lower H (measured 31-137 per room)
+    # the oracle can fail: without the check, single moves do lower H
     assert _lowering_moves(env, plain, r)[0] > 0
     lowering, checked = _lowering_moves(env, run, r)
     assert lowering == 0
-    assert checked > 250  # measured 314-492 moves per room: the loop did check something
+    assert checked > 40  # the loop did check something (robots take turns: fewer moves)
+    assert _conflicting_movers(run, r, lambda ri: step_cap(dt, 0.3, law.max_step, ri)) == 0
+    assert _drops(run.coverage).max() <= len(x) * ROUND_OFF
     assert run.coverage[-1] > run.coverage[0]
+
+
+def test_without_turns_simultaneous_certified_moves_can_lower_h():
+    """Each robot's move alone is certified, yet two neighbours moving at once double-count."""
+    env = environment("L")
+    x, r = random_configuration(env, np.random.default_rng(2015), n_max=6)
+    r = effective_radii(env, r)
+    law = VisibilityPowerController(
+        gain=10.0, max_speed=0.3, max_turn_rate=math.inf, escape=False, line_search=True, take_turns=False
+    )
+    run = rollout(env, x, r, law, steps=100, dt=0.1)
+    assert _lowering_moves(env, run, r)[0] == 0  # every single move is sound
+    assert _drops(run.coverage).max() > 1e-6  # measured 8.9e-4: the joint step is not
 
 
 def test_line_search_with_a_density():
@@ -219,7 +232,7 @@ def test_line_search_with_a_density():
     phi = gaussian_mixture(env, [(1.5, 0.5), (0.5, 1.5)], [0.3, 0.3])
     x, r = np.array([(0.3, 0.3), (0.6, 0.4), (0.4, 0.7)]), np.array([0.35, 0.3, 0.4])
     law = VisibilityPowerController(
-        gain=10.0, max_speed=0.3, max_turn_rate=math.inf, line_search=True, env=env
+        gain=10.0, max_speed=0.3, max_turn_rate=math.inf, line_search=True, escape=False
     )
     run = rollout(env, x, r, law, steps=25, dt=0.1, density=phi)
     assert run.coverage[-1] > run.coverage[0]
@@ -232,6 +245,44 @@ def test_line_search_with_a_density():
             assert coverage(env, alone, r, phi) >= run.coverage[k] - 1e-10, (k, i)
 
 
+# -- (c) turn-taking -------------------------------------------------------------------------------------
+
+
+def test_of_two_robots_that_could_meet_exactly_one_moves():
+    env = Environment([(0, 0), (4, 0), (4, 4), (0, 4)])
+    law = VisibilityPowerController(gain=1.0, max_speed=0.5, line_search=True, escape=False)
+    x, r = [(1.7, 2.0), (2.3, 2.0)], [0.5, 0.5]
+    for clock in range(20):
+        views = _views(env, x, r, law, dt=0.05, clock=clock)
+        moving = [bool(np.any(law(v))) for v in views]
+        assert sum(moving) == 1
+        # the one with the higher priority π(i, clock)
+        assert moving.index(True) == int(np.argmax([priority(i, clock) for i in (0, 1)]))
+
+
+def test_robots_far_apart_move_together():
+    env = Environment([(0, 0), (8, 0), (8, 4), (0, 4)])
+    law = VisibilityPowerController(gain=1.0, max_speed=0.5, line_search=True, escape=False)
+    x, r = [(0.5, 2.0), (7.5, 2.0)], [0.8, 0.8]  # 7 apart: far beyond 0.8 + 0.8 + 2 steps
+    views = _views(env, x, r, law, dt=0.05)
+    plain = VisibilityPowerController(gain=1.0, max_speed=0.5, escape=False)
+    for v in views:
+        u = plain(v)
+        assert np.hypot(*u) > 1e-3  # each is pushed off its wall
+        assert np.array_equal(law(v), u)  # far from any kink: the plain law, bit for bit
+
+
+def test_an_idle_neighbour_does_not_make_anyone_wait():
+    """A disc inside another's contributes nothing, so (escape off) it will not move: no need to wait for it."""
+    env = Environment([(0, 0), (4, 0), (4, 4), (0, 4)])
+    law = VisibilityPowerController(gain=1.0, max_speed=0.5, line_search=True, escape=False)
+    x, r = [(0.6, 2.0), (0.7, 2.0)], [1.0, 0.3]  # robot 1 nested in robot 0's disc, cut by x = 0
+    for clock in range(20):
+        views = _views(env, x, r, law, dt=0.05, clock=clock)
+        assert np.any(law(views[0]))  # robot 0 moves whatever the priorities say
+        assert not np.any(law(views[1]))  # robot 1 has nothing to move for
+
+
 # -- (d) far from kinks the check changes nothing -----------------------------------------------------
 
 
@@ -239,11 +290,11 @@ def test_convex_room_far_from_kinks_gives_the_plain_law_exactly():
     env = Environment([(0, 0), (4, 0), (4, 4), (0, 4)])
     # three overlapping discs well inside the room: smooth H, every robot pushed by its lens arcs
     x, r = np.array([(1.6, 1.9), (2.4, 2.0), (2.0, 2.6)]), np.array([0.6, 0.7, 0.5])
-    plain = VisibilityPowerController(gain=1.0, max_speed=0.5)
-    checked = dataclasses.replace(plain, line_search=True, env=env)
+    plain = VisibilityPowerController(gain=1.0, max_speed=0.5, escape=False)
+    checked = dataclasses.replace(plain, line_search=True, take_turns=False)
     run = rollout(env, x, r, plain, steps=20, dt=0.05)
     for pos in run.positions:
-        for view in local_views(env, pos, r, period=0.05):
+        for view in _views(env, pos, r, checked, dt=0.05):
             u = plain(view)
             assert np.hypot(*u) > 1e-3  # a real step, not a round-off gradient
             assert np.array_equal(checked(view), u)  # bit for bit: no halving, no rescaling
@@ -252,13 +303,12 @@ def test_convex_room_far_from_kinks_gives_the_plain_law_exactly():
 def test_default_is_the_plain_law_bit_for_bit():
     env = environment("comb")
     x, r = random_configuration(env, np.random.default_rng(7), n_max=6)
-    with_map = VisibilityPowerController(env=env)  # line_search off: the map is not used
     for view, timed in zip(local_views(env, x, r), local_views(env, x, r, period=0.05), strict=True):
-        u = VisibilityPowerController()(view)
-        assert np.array_equal(with_map(timed), u)
+        u = VisibilityPowerController(escape=False)(view)
+        assert np.array_equal(VisibilityPowerController(escape=False)(timed), u)
 
 
-def test_scenario_hands_the_map_to_the_law(tmp_path):
+def test_scenario_passes_the_parameters_and_no_map(tmp_path):
     (tmp_path / "room.json").write_text('{"name": "room", "outer": [[0, 0], [1, 0], [1, 1], [0, 1]]}')
     (tmp_path / "s.toml").write_text(
         textwrap.dedent(
@@ -273,6 +323,8 @@ def test_scenario_hands_the_map_to_the_law(tmp_path):
             [controller.params]
             line_search = true
             max_halvings = 4
+            take_turns = false
+            max_step = 0.1
             [run]
             duration = 1.0
             """
@@ -280,34 +332,42 @@ def test_scenario_hands_the_map_to_the_law(tmp_path):
     )
     s = parse_scenario(tmp_path / "s.toml")
     law = s.controller.make(s.env)
-    assert (law.line_search, law.max_halvings, law.env) == (True, 4, s.env)
+    assert (law.line_search, law.max_halvings, law.take_turns, law.max_step) == (True, 4, False, 0.1)
 
 
-# -- (c) bad input -------------------------------------------------------------------------------------
+# -- (e) the neighbour set and bad input --------------------------------------------------------------
 
 
-def test_missing_map_names_the_robot():
+def test_communication_reach_is_one_step_of_each():
+    law = VisibilityPowerController(max_speed=0.3, line_search=True)
+    assert law.communication_reach(0.1, 0.5) == pytest.approx(2 * 0.03)  # two steps τ·max_speed
+    assert dataclasses.replace(law, take_turns=False).communication_reach(0.1, 0.5) == pytest.approx(0.03)
+    # no speed limit: the step is at most max_step·r (here 0.25 · R_max)
+    free = dataclasses.replace(law, max_speed=math.inf)
+    assert free.communication_reach(0.1, 0.5) == pytest.approx(2 * 0.25 * 0.5)
+    assert VisibilityPowerController().communication_reach(0.1, 0.5) == 0.0
+
+
+def test_the_view_holds_every_robot_one_step_of_each_can_bring_into_reach():
+    env = Environment([(0, 0), (8, 0), (8, 4), (0, 4)])
+    law = VisibilityPowerController(max_speed=0.3, line_search=True)
+    x, r = [(2.0, 2.0), (3.03, 2.0)], [0.5, 0.5]  # 1.03 apart: beyond r_0 + R_max, within two steps
+    assert local_views(env, x, r)[0].neighbour_ids == ()
+    assert _views(env, x, r, law)[0].neighbour_ids == (1,)
+
+
+def test_missing_period_clock_or_reach_names_the_robot():
     env = Environment([(0, 0), (2, 0), (2, 2), (0, 2)])
-    views = local_views(env, [(0.5, 0.5), (1.5, 1.5)], [0.4, 0.4], period=0.05)
-    with pytest.raises(ValueError, match=r"robot 1: .*line_search=True\) has no map"):
-        VisibilityPowerController(line_search=True)(views[1])
-
-
-def test_missing_period_names_the_robot():
-    env = Environment([(0, 0), (2, 0), (2, 2), (0, 2)])
-    views = local_views(env, [(0.5, 0.5), (1.5, 1.5)], [0.4, 0.4])
+    law = VisibilityPowerController(line_search=True)
+    x, r = [(0.5, 0.5), (1.5, 1.5)], [0.4, 0.4]
     with pytest.raises(ValueError, match=r"robot 0: .*needs the control period.*period=None"):
-        VisibilityPowerController(line_search=True, env=env)(views[0])
-
-
-def test_view_of_another_environment_is_refused():
-    env = Environment([(0, 0), (2, 0), (2, 2), (0, 2)])
-    other = Environment([(0, 0), (3, 0), (3, 3), (0, 3)], name="other")
-    view = local_view(env, [(0.5, 0.5)], [0.4], 0, period=0.05)
+        law(local_views(env, x, r)[0])
+    with pytest.raises(ValueError, match=r"robot 1: .*needs the shared clock.*clock=None"):
+        law(local_views(env, x, r, period=0.05)[1])
     with pytest.raises(
-        ValueError, match=r"robot 0: the line search's map 'other' has area 9\.0.*\|A\| = 4\.0"
+        ValueError, match=r"robot 0: .*needs to hear 0\.02\d* beyond r_i \+ R_max.*reaches 0\.0"
     ):
-        VisibilityPowerController(line_search=True, env=other)(view)
+        law(local_views(env, x, r, period=0.05, clock=0)[0])
 
 
 @pytest.mark.parametrize(
@@ -315,11 +375,14 @@ def test_view_of_another_environment_is_refused():
     [
         ({"line_search": "yes"}, "line_search must be true or false, got 'yes'"),
         ({"slide": 1}, "slide must be true or false, got 1"),
+        ({"escape": None}, "escape must be true or false, got None"),
+        ({"take_turns": "no"}, "take_turns must be true or false, got 'no'"),
         ({"max_halvings": -1}, "max_halvings must be between 0 and 60, got -1"),
         ({"max_halvings": 61}, "max_halvings must be between 0 and 60, got 61"),
         ({"max_halvings": 2.5}, "max_halvings must be a whole number, got 2.5"),
         ({"max_halvings": True}, "max_halvings must be a whole number, got True"),
-        ({"env": "room.json"}, "env must be a sim.geometry.environment.Environment or None, got str"),
+        ({"max_step": 0.0}, r"max_step must be in \(0, 1\] \(of r_i\), got 0.0"),
+        ({"max_step": "0.1"}, "max_step must be a number, got '0.1'"),
     ],
 )
 def test_bad_parameters(kw, message):
@@ -327,13 +390,25 @@ def test_bad_parameters(kw, message):
         VisibilityPowerController(**kw)
 
 
-@pytest.mark.parametrize("period", [0.0, -0.05, math.inf, math.nan, "0.05", True])
-def test_bad_period(period):
+@pytest.mark.parametrize(
+    ("key", "value", "message"),
+    [
+        ("period", 0.0, "period must be"),
+        ("period", math.nan, "period must be"),
+        ("period", "0.05", "period must be"),
+        ("clock", -1, "clock must be a whole number >= 0"),
+        ("clock", 1.5, "clock must be a whole number >= 0"),
+        ("reach", -0.1, "reach must be a finite length >= 0"),
+        ("reach", math.inf, "reach must be a finite length >= 0"),
+        ("clearance", -1.0, "clearance must be a finite length >= 0"),
+    ],
+)
+def test_bad_view_settings(key, value, message):
     env = Environment([(0, 0), (2, 0), (2, 2), (0, 2)])
-    with pytest.raises(ValueError, match="local view: period must be"):
-        local_view(env, [(0.5, 0.5)], [0.4], 0, period=period)
-    with pytest.raises(ValueError, match="local view: period must be"):
-        local_views(env, [(0.5, 0.5)], [0.4], period=period)
+    with pytest.raises(ValueError, match=f"local view: {message}"):
+        local_view(env, [(0.5, 0.5)], [0.4], 0, **{key: value})
+    with pytest.raises(ValueError, match=f"local view: {message}"):
+        local_views(env, [(0.5, 0.5)], [0.4], **{key: value})
 
 
 def test_step_target_outside_is_refused():
@@ -341,3 +416,10 @@ def test_step_target_outside_is_refused():
     view = local_view(env, [(0.5, 0.5)], [0.4], 0)
     with pytest.raises(ValueError, match=r"robot 0: step target"):
         local_step_gain(env, view, (2.5, 0.5))
+
+
+def test_round_off_scale():
+    env = Environment([(0, 0), (2, 0), (2, 2), (0, 2)])
+    view = local_view(env, [(0.5, 0.5)], [0.4], 0)
+    # 1e-13 · diam² / |A| with diam = 2√2, |A| = 4: 2e-13 of |A|
+    assert round_off(view) == pytest.approx(1e-13 * 8 / 4)

@@ -1,0 +1,160 @@
+"""The escape of robots that contribute nothing (``VisibilityPowerController(escape=True)``).
+
+The claim (``controllers.local_check``): a robot whose disc lies inside the union of its
+neighbours' discs contributes nothing, so no move of it alone can lower H.  The oracle is the
+exact H of ``sim.geometry.union.coverage`` with the true visibility at the new position (the map),
+and for "contributes nothing" shapely overlays of 1024-gons that bracket every disc.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from controllers.base import local_views, view_reach
+from controllers.local_check import contribution, neighbourhood
+from controllers.rollout import clip_step, rollout
+from controllers.visibility_power import VisibilityPowerController
+from sim.experiments.scenario import load_scenario
+from sim.geometry.environment import Environment
+from sim.geometry.sampling import uniform_points
+from sim.geometry.union import coverage, effective_radii
+from tests.support.catalogue import environment
+from tests.support.oracle import disc_polygons
+from tests.support.oracle import visibility_polygon as oracle_vp
+
+# exact H: a Green's-theorem sum of O(100) terms with coordinates O(10): ~1e-15 of |A|; 1e-12 is
+# a wide margin, and the idle test itself allows 1e-13 · diam²/|A| (controllers.local_check.ROUND_OFF)
+ROUND_OFF = 1e-12
+
+ROOM = Environment([(0, 0), (4, 0), (4, 2), (0, 2)], name="room")
+
+
+def _packed(env, n, rng, spacing):
+    """n robots on a tight random cluster: most discs nested in their neighbours'."""
+    c = uniform_points(env, 1, rng, margin=0.2 * env.diameter)[0]
+    pts = []
+    while len(pts) < n:
+        p = c + rng.normal(size=2) * spacing
+        if env.contains(p) and env.boundary_distance(p) > 1e-3 * env.diameter:
+            pts.append(p)
+    return np.array(pts)
+
+
+def _idle(env, x, r):
+    views = local_views(env, x, r)
+    return [v.index for v in views if contribution(v, neighbourhood(v, 0.0, False))[1] == 0]
+
+
+def test_a_nested_robot_idles_without_escape_and_moves_with_it():
+    x, r = [(1.0, 1.0), (1.1, 1.0)], [0.9, 0.3]  # robot 1's disc inside robot 0's
+    views = local_views(ROOM, x, r, period=0.1)
+    assert np.array_equal(VisibilityPowerController(escape=False)(views[1]), np.zeros(2))
+    u = VisibilityPowerController(escape=True, gain=1.0, max_speed=0.5)(views[1])
+    # it heads for the nearest uncovered point it sees: to the right of robot 0's disc, at x = 1.9
+    assert u[0] > 0 and abs(u[1]) < 1e-9 * u[0]
+    assert math.hypot(*u) == pytest.approx(0.5)  # at the speed limit
+
+
+def test_contributes_nothing_matches_polygon_brackets():
+    """X_i = 0 exactly when the inscribed polygon of C_i lies in the union of the others' circumscribed ones."""
+    env = environment("rooms")
+    rng = np.random.default_rng(4)
+    seen = {True: 0, False: 0}
+    for _ in range(12):
+        x = _packed(env, 5, rng, 0.03 * env.diameter)
+        r = rng.uniform(0.05, 0.2, 5) * env.diameter
+        vps = [oracle_vp(env, p)[0] for p in x]
+        inner = [vp.intersection(disc_polygons(p, ri)[0]) for vp, p, ri in zip(vps, x, r, strict=True)]
+        outer = [vp.intersection(disc_polygons(p, ri)[1]) for vp, p, ri in zip(vps, x, r, strict=True)]
+        idle = set(_idle(env, x, r))
+        for i in range(5):
+            rest_out = shapely.unary_union([outer[j] for j in range(5) if j != i])
+            rest_in = shapely.unary_union([inner[j] for j in range(5) if j != i])
+            if i in idle:
+                assert inner[i].difference(rest_out).area <= ROUND_OFF * env.area
+            else:
+                assert outer[i].difference(rest_in).area > 0
+            seen[i in idle] += 1
+    assert seen[True] >= 5 and seen[False] >= 5  # both cases were exercised
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), name=st.sampled_from(["square", "L", "rooms", "one_hole", "comb"]))
+def test_no_move_of_an_idle_robot_lowers_h(seed, name):
+    """The lemma itself: X_i = 0, so H(x_i' , the rest) ≥ H for any x_i' in A (exact H, the map)."""
+    env = environment(name)
+    rng = np.random.default_rng(seed)
+    x = _packed(env, 5, rng, 0.02 * env.diameter)
+    r = effective_radii(env, rng.uniform(0.08, 0.25, 5) * env.diameter)
+    h = coverage(env, x, r)
+    for i in _idle(env, x, r):
+        for target in uniform_points(env, 3, rng):
+            y = x.copy()
+            y[i] = target
+            assert coverage(env, y, r) >= h - ROUND_OFF
+
+
+@pytest.mark.parametrize("name", ["square", "L", "rooms", "comb", "spiral"])
+def test_escape_steps_never_lower_h(name):
+    """Each escape step the law commands, taken alone: exact H before and after (the map)."""
+    env = environment(name)
+    rng = np.random.default_rng(11)
+    law = VisibilityPowerController(gain=10.0, max_speed=0.3, escape=True)
+    steps = 0
+    for _ in range(6):
+        x = _packed(env, 6, rng, 0.02 * env.diameter)
+        r = effective_radii(env, rng.uniform(0.08, 0.25, 6) * env.diameter)
+        h = coverage(env, x, r)
+        for i in _idle(env, x, r):
+            view = local_views(env, x, r, period=0.1)[i]
+            u = law(view)
+            if not np.any(u):
+                continue
+            y = x.copy()
+            y[i] = clip_step(env, x[i], 0.1 * u)
+            assert coverage(env, y, r) >= h - ROUND_OFF
+            steps += 1
+    assert steps >= 5  # idle robots did move
+
+
+@pytest.mark.parametrize("name", ["L", "rooms", "comb"])
+def test_packed_rollouts_with_escape_and_line_search_never_lower_h(name):
+    """From a packed start, robots taking turns: H never falls; with escape fewer robots end idle."""
+    env = environment(name)
+    rng = np.random.default_rng(2)
+    x = _packed(env, 8, rng, 0.015 * env.diameter)
+    r = effective_radii(env, rng.uniform(0.1, 0.2, 8) * env.diameter)
+    kw = dict(gain=10.0, max_speed=0.05 * env.diameter, max_turn_rate=1.0, line_search=True)
+    off = rollout(env, x, r, VisibilityPowerController(**kw, escape=False), steps=150, dt=0.1)
+    on = rollout(env, x, r, VisibilityPowerController(**kw, escape=True), steps=150, dt=0.1)
+    assert -np.diff(on.coverage).max() <= 8 * ROUND_OFF  # measured: no fall at all
+    assert len(_idle(env, x, r)) >= 3  # the start is packed
+    assert len(_idle(env, on.positions[-1], r)) <= len(_idle(env, off.positions[-1], r))
+    assert on.coverage[-1] >= off.coverage[-1] - 1e-3
+
+
+def test_the_paper_studies_keep_the_paper_law():
+    """Escape is on by default, so every visibility-law study turns it off (study 3's idle node stays idle)."""
+    for name in ("study1", "study2", "study3", "study4", "study5"):
+        law = load_scenario(name).controller.make()
+        assert law.escape is False, name
+    assert VisibilityPowerController().escape is True
+
+
+def test_escape_in_the_world_reaches_the_views_reach():
+    """With the line search the world builds views wide enough and the escapee takes its turn."""
+    from sim.world.loop import World, WorldConfig  # here: the other tests need no MuJoCo
+
+    x, r = [(1.0, 1.0), (1.1, 1.0)], [0.9, 0.3]
+    law = VisibilityPowerController(gain=1.0, max_speed=0.5, line_search=True, escape=True)
+    assert view_reach(law, 0.05, 0.9) == pytest.approx(2 * 0.05 * 0.5)  # two steps of 0.025
+    world = World(ROOM, x, r, law, config=WorldConfig(sim_dt=0.005, ctrl_dt=0.05))
+    rec = world.run(2.0)
+    assert np.hypot(*(rec.positions[-1, 1] - rec.positions[0, 1])) > 0.1  # the nested robot left
+    assert -np.diff(rec.coverage).max() <= ROUND_OFF
