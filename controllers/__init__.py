@@ -11,16 +11,18 @@ import dataclasses
 
 from controllers.euclidean_power import EuclideanPowerController
 from controllers.geodesic_power import GeodesicPowerController
-from controllers.unlimited_visibility import UnlimitedVisibilityController
+from controllers.paper_unlimited import PaperUnlimitedController
 from controllers.visibility_power import VisibilityPowerController
+from controllers.visibility_voronoi_lloyd import VisibilityVoronoiLloydController
 from sim.errors import InvalidParameter
 
 __all__ = [
     "KINDS",
     "EuclideanPowerController",
     "GeodesicPowerController",
-    "UnlimitedVisibilityController",
+    "PaperUnlimitedController",
     "VisibilityPowerController",
+    "VisibilityVoronoiLloydController",
     "controller_class",
     "make",
 ]
@@ -28,8 +30,9 @@ __all__ = [
 KINDS = {
     "visibility-power": VisibilityPowerController,
     "euclidean-power": EuclideanPowerController,
-    "unlimited-visibility": UnlimitedVisibilityController,
+    "paper-unlimited": PaperUnlimitedController,
     "geodesic-power": GeodesicPowerController,
+    "visibility-voronoi-lloyd": VisibilityVoronoiLloydController,
 }
 """Controller kind (the scenario file's ``controller.kind``) → law class."""
 
@@ -50,7 +53,7 @@ def make(kind: str, params: dict | None = None):
     Examples
     --------
     >>> make("visibility-power", {"gain": 2.0})
-    VisibilityPowerController(gain=2.0, max_speed=0.2, max_turn_rate=0.1, unlimited=False, line_search=False, max_halvings=8, slide=True, escape=True, take_turns=True, max_step=0.25)
+    VisibilityPowerController(gain=2.0, max_speed=inf, max_turn_rate=1.0, unlimited=False, line_search=False, max_halvings=8, slide=True, escape=True, take_turns=True, max_step=0.25)
     >>> make("visibility-power", {"gian": 2.0})
     Traceback (most recent call last):
     ...

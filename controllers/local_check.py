@@ -388,8 +388,9 @@ def escape_direction(view: LocalView, unlimited: bool) -> np.ndarray:
     The robot tries sensors of radius ρ = r_i·2, r_i·4, ..., R_∞ (:data:`ESCAPE_LADDER`) until
     the disc C_i(ρ) sticks out of U; the nearest point of C_i(ρ) \\ U lies on that region's
     boundary (:func:`sim.geometry.visibility_bound.exclusive_pieces`) and in VP_i, so the
-    straight way to it stays in A.  Returns the unit direction scaled to 2ρ/|A|, the pull of
-    half a disc of radius ρ standing out (so the law's gain gives it a speed), or 0 if the
+    straight way to it stays in A.  Returns the unit direction scaled to 2ρ, the pull of half a
+    disc of radius ρ standing out on the covered area (so the law's gain, in 1/s, gives it a
+    speed), or 0 if the
     robot sees no uncovered point.  Any direction is safe (module notes); this one only
     decides where the robot goes.
     """
@@ -406,7 +407,7 @@ def escape_direction(view: LocalView, unlimited: bool) -> np.ndarray:
         q = _beside_a_frontier(view)
     if q is None or not math.hypot(*(q - x)) > 0:
         return np.zeros(2)
-    return (q - x) / math.hypot(*(q - x)) * (2.0 * rho / view.area)
+    return (q - x) / math.hypot(*(q - x)) * (2.0 * rho)
 
 
 def _beside_a_frontier(view: LocalView) -> np.ndarray | None:

@@ -36,10 +36,20 @@ follow the spike.  So the walls are two layers, both in geom group 1:
 ``wall_offset`` moves faces and pieces outward; it exists to show that the
 cross-check catches walls in the wrong place.
 
+Robots and contacts
+-------------------
+The robots' bodies, their point probes and the robot-wall contacts are built
+by :mod:`sim.world.robots` (what the walls stop, ``contact``; the default body
+radius).  Every length of a contact and of the collision and solver
+tolerances is relative to diam(A) and every time is in seconds, so a map in
+any length unit behaves the same: scaled by a power of two, a run is
+bit-identical.
+
 Names (looked up by the world, the ray caster and the renderer): bodies
 ``robot{i}``, joints ``robot{i}_x`` / ``robot{i}_y``, actuators
 ``robot{i}_vx`` / ``robot{i}_vy``, sites ``robot{i}_sensor``, geoms
-``robot{i}``, ``face{k}`` (edge k of ``Environment.edges``), ``wall{p}``,
+``robot{i}`` (and ``robot{i}_probe`` for a point robot), ``face{k}`` (edge k of
+``Environment.edges``), ``wall{p}``,
 ``floor``; camera ``top``; keyframe ``initial``.
 """
 
@@ -57,15 +67,33 @@ from sim.errors import InvalidParameter, InvalidRobots
 from sim.geometry import Environment
 from sim.geometry.arcs import signed_area
 from sim.world.colours import robot_colors
+from sim.world.robots import (
+    BODY_CLEARANCE,
+    BODY_FRACTION,
+    CONTACTS,
+    GROUP_ROBOTS,
+    IMPEDANCE_WIDTH,
+    POINT_PROBE,
+    contact_attributes,
+    default_body_radius,
+    robot_lines,
+    xml_number,
+    xml_numbers,
+)
 
 __all__ = [
+    "BODY_CLEARANCE",
+    "BODY_FRACTION",
+    "CONTACTS",
     "DEFAULT_OPTIONS",
     "GROUP_FACES",
     "GROUP_ROBOTS",
     "GROUP_WALLS",
+    "POINT_PROBE",
     "MJCFOptions",
     "build",
     "check_robots",
+    "default_body_radius",
     "resolved",
     "wall_pieces",
 ]
@@ -73,13 +101,17 @@ __all__ = [
 GROUP_WALLS = 1
 """Geom group of the walls (faces and pieces); ray casts see this group only."""
 GROUP_FACES = GROUP_WALLS
-GROUP_ROBOTS = 2
-"""Geom group of the robot bodies."""
+CCD_TOLERANCE = 1e-6
+"""Times diam(A): the convex collision's tolerance (MuJoCo's ccd_tolerance, 1e-6 for a map of diameter 1)."""
+
+SOLVER_TOLERANCE = 1e-8
+"""Times diam(A)²: the constraint solver's tolerance (MuJoCo's 1e-8 for a map of diameter 1).  The
+solver compares it with a cost in (length/s²)² per unit mass, so a fixed value would stop the
+iterations at a different relative precision on every scale."""
 
 # contype/conaffinity bits: a robot (type 2, affinity 1) touches a wall (type 1, affinity 2) because
 # 2 & 2 != 0, but never another robot (2 & 1 == 0 both ways).
 _WALL_CONTYPE, _WALL_CONAFFINITY = 1, 2
-_ROBOT_CONTYPE, _ROBOT_CONAFFINITY = 2, 1
 
 _RAY_SURFACES = ("plane", "mesh")
 
@@ -95,7 +127,8 @@ class MJCFOptions:
     wall_thickness : float or None
         Thickness of the wall pieces; default 0.02 · diam(A).
     robot_radius : float or None
-        Radius of a robot's collision sphere; default 0.006 · diam(A).
+        Radius of a robot's body sphere; default :data:`BODY_FRACTION` · diam(A),
+        lowered to fit the starts (:func:`default_body_radius`).
     robot_mass : float
         Mass of a robot body (kg).
     kv : float
@@ -114,8 +147,19 @@ class MJCFOptions:
         Distance by which faces and pieces are moved outward from ∂A (inward if
         negative).  Only for fault-injection tests; 0 is the correct placement.
     contact_timeconst : float or None
-        ``solref`` time constant of robot-wall contacts; default 2 · timestep
+        ``solref`` time constant of robot-wall contacts (s); default 2 · timestep
         (MuJoCo's stability floor).
+    contact : {"point", "body"}
+        What the walls stop: the robot's centre (it reaches ∂A; the default) or
+        its body sphere (see the module notes).
+    friction : float
+        Sliding friction coefficient of robot-wall contacts, >= 0; 0 (the
+        default) is frictionless, the projection of eqs. (30-31).
+    contact_dampratio : float
+        ``solref`` damping ratio of robot-wall contacts (1: critical).
+    contact_width : float or None
+        Penetration over which a contact stiffens (MuJoCo's ``solimp`` width);
+        default :data:`IMPEDANCE_WIDTH` · diam(A).
     offwidth, offheight : int
         Offscreen framebuffer size; large enough for 1280x720 renders.
     fovy : float
@@ -145,12 +189,22 @@ class MJCFOptions:
     offwidth: int = 1920
     offheight: int = 1080
     fovy: float = 45.0
+    contact: str = "point"
+    friction: float = 0.0
+    contact_dampratio: float = 1.0
+    contact_width: float | None = None
 
     def __post_init__(self):
-        for name in ("wall_height", "wall_thickness", "robot_radius", "sensor_height", "contact_timeconst"):
+        optional = ("wall_height", "wall_thickness", "robot_radius", "sensor_height", "contact_timeconst")
+        for name in (*optional, "contact_width"):
             _check_positive(f"MJCFOptions.{name}", getattr(self, name), optional=True)
-        for name in ("robot_mass", "kv", "timestep", "fovy"):
+        for name in ("robot_mass", "kv", "timestep", "fovy", "contact_dampratio"):
             _check_positive(f"MJCFOptions.{name}", getattr(self, name))
+        if self.contact not in CONTACTS:
+            raise InvalidParameter(f"MJCFOptions.contact must be one of {CONTACTS}, got {self.contact!r}")
+        f = self.friction
+        if isinstance(f, bool) or not isinstance(f, (int, float)) or not (math.isfinite(f) and f >= 0):
+            raise InvalidParameter(f"MJCFOptions.friction must be a finite number >= 0, got {f!r}")
         if self.margin is not None and not (math.isfinite(self.margin) and self.margin >= 0):
             raise InvalidParameter(f"MJCFOptions.margin must be a finite number >= 0, got {self.margin!r}")
         if not (isinstance(self.wall_offset, (int, float)) and math.isfinite(self.wall_offset)):
@@ -198,10 +252,15 @@ class _Resolved:
     margin: float
     offset: float
     timeconst: float
+    width: float = 0.0
+    probe: float = 0.0
 
 
-def resolved(env: Environment, options: MJCFOptions = DEFAULT_OPTIONS) -> _Resolved:
+def resolved(env: Environment, options: MJCFOptions = DEFAULT_OPTIONS, positions=()) -> _Resolved:
     """The options with every ``None`` length replaced by its diam(A)-relative default.
+
+    ``positions`` are the starts the default body radius must fit
+    (:func:`default_body_radius`).
 
     Examples
     --------
@@ -213,7 +272,9 @@ def resolved(env: Environment, options: MJCFOptions = DEFAULT_OPTIONS) -> _Resol
     diam = env.diameter
     height = options.wall_height if options.wall_height is not None else 0.05 * diam
     thickness = options.wall_thickness if options.wall_thickness is not None else 0.02 * diam
-    robot_radius = options.robot_radius if options.robot_radius is not None else 0.006 * diam
+    robot_radius = options.robot_radius
+    if robot_radius is None:
+        robot_radius = default_body_radius(env, positions)
     sensor = options.sensor_height if options.sensor_height is not None else 0.5 * height
     if not sensor < height:
         raise InvalidParameter(f"MJCFOptions.sensor_height {sensor} must be below the wall height {height}")
@@ -222,7 +283,18 @@ def resolved(env: Environment, options: MJCFOptions = DEFAULT_OPTIONS) -> _Resol
     else:
         margin = options.margin if options.margin is not None else 1e-5 * diam
     timeconst = options.contact_timeconst if options.contact_timeconst is not None else 2.0 * options.timestep
-    return _Resolved(height, thickness, robot_radius, sensor, margin, float(options.wall_offset), timeconst)
+    width = options.contact_width if options.contact_width is not None else IMPEDANCE_WIDTH * diam
+    return _Resolved(
+        height,
+        thickness,
+        robot_radius,
+        sensor,
+        margin,
+        float(options.wall_offset),
+        timeconst,
+        width,
+        POINT_PROBE * diam,
+    )
 
 
 # -- robots ---------------------------------------------------------------------------------------
@@ -232,8 +304,11 @@ def check_robots(env: Environment, positions, radii, options: MJCFOptions = DEFA
     """Check that every robot starts in A, clear of the walls; return positions and radii as arrays.
 
     A robot is rejected, with a message naming it, when its position is not
-    finite, lies outside A (inside a wall when within the wall thickness of ∂A),
-    or is closer to ∂A than its body radius (its body would start inside a wall).
+    finite or lies outside A (inside a wall when within the wall thickness of
+    ∂A).  With ``contact = "body"`` a robot whose body sphere would start
+    inside a wall (closer to ∂A than ``robot_radius``) is rejected too; the
+    default body radius fits every start (:func:`default_body_radius`), and a
+    point robot may start anywhere in A, ∂A included.
 
     Examples
     --------
@@ -242,6 +317,7 @@ def check_robots(env: Environment, positions, radii, options: MJCFOptions = DEFA
     Traceback (most recent call last):
     ...
     sim.errors.InvalidRobots: robot 1: position [1.01, 0.5] is inside a wall (outside A by 0.01; walls are 0.0283 thick)
+    >>> x, r = check_robots(env, [(0.5, 0.5), (1.0, 0.5)], [0.3, 0.3])  # a point robot on ∂A
     """
     x = np.asarray(positions, dtype=float)
     r = np.asarray(radii, dtype=float).reshape(-1)
@@ -251,25 +327,30 @@ def check_robots(env: Environment, positions, radii, options: MJCFOptions = DEFA
         raise InvalidRobots(f"positions must have shape (n, 2), got {x.shape}")
     if len(r) != len(x):
         raise InvalidRobots(f"{len(x)} positions but {len(r)} radii")
-    res = resolved(env, options)
+    walls = resolved(env, options)
     for i, (p, ri) in enumerate(zip(x, r, strict=True)):
         if not np.isfinite(p).all():
             raise InvalidRobots(f"robot {i}: position {p.tolist()} is not finite")
         if not ri > 0:
             raise InvalidRobots(f"robot {i}: sensing radius must be positive, got {ri}")
-        d = env.boundary_distance(p)
         if not env.contains(p):
-            if d <= res.margin + res.offset + res.thickness:
+            d = env.boundary_distance(p)
+            if d <= walls.margin + walls.offset + walls.thickness:
                 raise InvalidRobots(
                     f"robot {i}: position {p.tolist()} is inside a wall "
-                    f"(outside A by {d:.3g}; walls are {res.thickness:.3g} thick)"
+                    f"(outside A by {d:.3g}; walls are {walls.thickness:.3g} thick)"
                 )
             raise InvalidRobots(f"robot {i}: position {p.tolist()} is outside the environment {env.name!r}")
-        if d < res.robot_radius:
-            raise InvalidRobots(
-                f"robot {i}: position {p.tolist()} is {d:.3g} from a wall, closer than its body "
-                f"radius {res.robot_radius:.3g}, so its body starts inside the wall"
-            )
+    if options.contact == "body":
+        rho = resolved(env, options, x).robot_radius
+        for i, p in enumerate(x):
+            d = env.boundary_distance(p)
+            if d < rho:
+                raise InvalidRobots(
+                    f"robot {i}: position {p.tolist()} is {d:.3g} from a wall, closer than its body "
+                    f'radius {rho:.3g}, so its body starts inside the wall (with contact = "body"; '
+                    f'a point robot, contact = "point", may start anywhere in A)'
+                )
     return x, r
 
 
@@ -382,13 +463,7 @@ def _faces(env: Environment, res: _Resolved):
     return out
 
 
-def _f(x) -> str:
-    # repr round-trips a float64 exactly through MuJoCo's parser
-    return repr(float(x))
-
-
-def _v(values) -> str:
-    return " ".join(_f(v) for v in np.asarray(values, dtype=float).ravel())
+_f, _v = xml_number, xml_numbers
 
 
 def build(env: Environment, positions=(), radii=(), *, options: MJCFOptions = DEFAULT_OPTIONS) -> str:
@@ -419,7 +494,7 @@ def build(env: Environment, positions=(), radii=(), *, options: MJCFOptions = DE
     (4, 4, True)
     """
     x, r = check_robots(env, positions, radii, options)
-    res = resolved(env, options)
+    res = resolved(env, options, x)
     pieces = wall_pieces(env, options)
     colours = robot_colors(len(r))
     xmin, ymin, xmax, ymax = env.bounds
@@ -431,12 +506,13 @@ def build(env: Environment, positions=(), radii=(), *, options: MJCFOptions = DE
     cam_z = 1.08 * max(half_h, half_w / aspect) / tan_half + res.height
     diam = env.diameter
     wall_rgba = "0.42 0.43 0.47 1"
-    solref = f"{_f(res.timeconst)} 1"
+    contact = contact_attributes(res.timeconst, options.contact_dampratio, res.width, options.friction)
 
     lines = [
         f"<mujoco model={quoteattr('viscov-' + env.name)}>",
         '  <compiler angle="radian" autolimits="true"/>',
-        f'  <option timestep="{_f(options.timestep)}" integrator="implicitfast" gravity="0 0 -9.81"/>',
+        f'  <option timestep="{_f(options.timestep)}" integrator="implicitfast" gravity="0 0 -9.81" '
+        f'ccd_tolerance="{_f(CCD_TOLERANCE * diam)}" tolerance="{_f(SOLVER_TOLERANCE * diam * diam)}"/>',
         f'  <statistic center="{_v((cx, cy, 0))}" extent="{_f(diam)}"/>',
         "  <visual>",
         f'    <global offwidth="{options.offwidth}" offheight="{options.offheight}"/>',
@@ -468,7 +544,7 @@ def build(env: Environment, positions=(), radii=(), *, options: MJCFOptions = DE
     for name in meshes:
         lines.append(
             f'    <geom name="{name}" type="mesh" mesh="{name}" material="wall" group="{GROUP_WALLS}" '
-            f'contype="{_WALL_CONTYPE}" conaffinity="{_WALL_CONAFFINITY}" solref="{solref}"/>'
+            f'contype="{_WALL_CONTYPE}" conaffinity="{_WALL_CONAFFINITY}" {contact}/>'
         )
     if options.ray_surface == "plane":
         lines.append('    <body name="wall_faces">')
@@ -479,20 +555,16 @@ def build(env: Environment, positions=(), radii=(), *, options: MJCFOptions = DE
                 'contype="0" conaffinity="0"/>'
             )
         lines.append("    </body>")
-    z_body = res.robot_radius * 1.05
-    for i, rgba in enumerate(colours):
-        lines += [
-            f'    <body name="robot{i}" pos="0 0 {_f(z_body)}">',
-            f'      <joint name="robot{i}_x" type="slide" axis="1 0 0"/>',
-            f'      <joint name="robot{i}_y" type="slide" axis="0 1 0"/>',
-            f'      <geom name="robot{i}" type="sphere" size="{_f(res.robot_radius)}" '
-            f'mass="{_f(options.robot_mass)}" '
-            f'rgba="{_v(rgba)}" group="{GROUP_ROBOTS}" contype="{_ROBOT_CONTYPE}" '
-            f'conaffinity="{_ROBOT_CONAFFINITY}" solref="{solref}"/>',
-            f'      <site name="robot{i}_sensor" pos="0 0 {_f(res.sensor_height - z_body)}" '
-            f'size="{_f(res.robot_radius / 3)}" rgba="{_v(rgba)}" group="{GROUP_ROBOTS}"/>',
-            "    </body>",
-        ]
+    lines += robot_lines(
+        x,
+        colours,
+        radius=res.robot_radius,
+        probe=res.probe,
+        sensor_height=res.sensor_height,
+        mass=options.robot_mass,
+        point=options.contact == "point",
+        contact=contact,
+    )
     lines.append("  </worldbody>")
     if len(x):
         lines.append("  <actuator>")

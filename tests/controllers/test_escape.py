@@ -37,7 +37,7 @@ ROOM = Environment([(0, 0), (4, 0), (4, 2), (0, 2)], name="room")
 
 def _packed(env, n, rng, spacing):
     """n robots on a tight random cluster: most discs nested in their neighbours'."""
-    c = uniform_points(env, 1, rng, margin=0.2 * env.diameter)[0]
+    c = uniform_points(env, 1, rng, margin=0.05 * env.diameter)[0]
     pts = []
     while len(pts) < n:
         p = c + rng.normal(size=2) * spacing
@@ -105,7 +105,7 @@ def test_escape_steps_never_lower_h(name):
     """Each escape step the law commands, taken alone: exact H before and after (the map)."""
     env = environment(name)
     rng = np.random.default_rng(11)
-    law = VisibilityPowerController(gain=10.0, max_speed=0.3, escape=True)
+    law = VisibilityPowerController(gain=10.0 / env.area, max_speed=0.3, escape=True)
     steps = 0
     for _ in range(6):
         x = _packed(env, 6, rng, 0.02 * env.diameter)
@@ -130,7 +130,7 @@ def test_packed_rollouts_with_escape_and_line_search_never_lower_h(name):
     rng = np.random.default_rng(2)
     x = _packed(env, 8, rng, 0.015 * env.diameter)
     r = effective_radii(env, rng.uniform(0.1, 0.2, 8) * env.diameter)
-    kw = dict(gain=10.0, max_speed=0.05 * env.diameter, max_turn_rate=1.0, line_search=True)
+    kw = dict(gain=10.0 / env.area, max_speed=0.05 * env.diameter, max_turn_rate=1.0, line_search=True)
     off = rollout(env, x, r, VisibilityPowerController(**kw, escape=False), steps=150, dt=0.1)
     on = rollout(env, x, r, VisibilityPowerController(**kw, escape=True), steps=150, dt=0.1)
     assert -np.diff(on.coverage).max() <= 8 * ROUND_OFF  # measured: no fall at all

@@ -55,7 +55,8 @@ STUDY5 = Environment(
 )
 STUDY5_X = [(0.3, 0.3), (1.2, 0.5)]
 STUDY5_R = [math.inf, math.inf]
-STUDY5_LAW = dict(gain=10.0, max_speed=0.3, max_turn_rate=1.0, escape=False)
+# the bundled study-5 law: 10 / |A| per second on the covered area's gradient
+STUDY5_LAW = dict(gain=10.0 / STUDY5.area, max_speed=0.3, max_turn_rate=1.0, escape=False)
 
 # H is a Green's-theorem sum of O(100) terms with coordinates O(3): its round-off is ~1e-15; 1e-12
 # leaves a wide margin yet is 1e-7 of the drops the plain law makes in the same runs.
@@ -188,7 +189,7 @@ def _conflicting_movers(run, r, cap) -> int:
 
 @pytest.mark.parametrize("name", ["square", "L", "comb", "spiral", "collinear"])
 def test_catalogue_rollouts_with_line_search(name):
-    """An aggressive sampled law (gain 10, τ = 0.1, no turn-rate cap) with and without the check.
+    """An aggressive sampled law (gain 10 / |A|, τ = 0.1, no turn-rate cap) with and without the check.
 
     Measured over the 5 rooms x 100 steps: the plain law drops H by up to 6e-2; with the check H
     never falls, no single move lowers H (by the map), and no two robots whose discs could meet
@@ -197,7 +198,7 @@ def test_catalogue_rollouts_with_line_search(name):
     env = environment(name)
     x, r = random_configuration(env, np.random.default_rng(2015), n_max=6)
     r = effective_radii(env, r)
-    kw = dict(gain=10.0, max_speed=0.3, max_turn_rate=math.inf, escape=False)
+    kw = dict(gain=10.0 / env.area, max_speed=0.3, max_turn_rate=math.inf, escape=False)
     dt, steps = 0.1, 100
     plain = rollout(env, x, r, VisibilityPowerController(**kw), steps=steps, dt=dt)
     law = VisibilityPowerController(**kw, line_search=True)
@@ -219,7 +220,12 @@ def test_without_turns_simultaneous_certified_moves_can_lower_h():
     x, r = random_configuration(env, np.random.default_rng(2015), n_max=6)
     r = effective_radii(env, r)
     law = VisibilityPowerController(
-        gain=10.0, max_speed=0.3, max_turn_rate=math.inf, escape=False, line_search=True, take_turns=False
+        gain=10.0 / env.area,
+        max_speed=0.3,
+        max_turn_rate=math.inf,
+        escape=False,
+        line_search=True,
+        take_turns=False,
     )
     run = rollout(env, x, r, law, steps=100, dt=0.1)
     assert _lowering_moves(env, run, r)[0] == 0  # every single move is sound
@@ -232,7 +238,7 @@ def test_line_search_with_a_density():
     phi = gaussian_mixture(env, [(1.5, 0.5), (0.5, 1.5)], [0.3, 0.3])
     x, r = np.array([(0.3, 0.3), (0.6, 0.4), (0.4, 0.7)]), np.array([0.35, 0.3, 0.4])
     law = VisibilityPowerController(
-        gain=10.0, max_speed=0.3, max_turn_rate=math.inf, line_search=True, escape=False
+        gain=10.0 / env.area, max_speed=0.3, max_turn_rate=math.inf, line_search=True, escape=False
     )
     run = rollout(env, x, r, law, steps=25, dt=0.1, density=phi)
     assert run.coverage[-1] > run.coverage[0]
@@ -250,7 +256,7 @@ def test_line_search_with_a_density():
 
 def test_of_two_robots_that_could_meet_exactly_one_moves():
     env = Environment([(0, 0), (4, 0), (4, 4), (0, 4)])
-    law = VisibilityPowerController(gain=1.0, max_speed=0.5, line_search=True, escape=False)
+    law = VisibilityPowerController(gain=1.0 / env.area, max_speed=0.5, line_search=True, escape=False)
     x, r = [(1.7, 2.0), (2.3, 2.0)], [0.5, 0.5]
     for clock in range(20):
         views = _views(env, x, r, law, dt=0.05, clock=clock)
@@ -262,10 +268,10 @@ def test_of_two_robots_that_could_meet_exactly_one_moves():
 
 def test_robots_far_apart_move_together():
     env = Environment([(0, 0), (8, 0), (8, 4), (0, 4)])
-    law = VisibilityPowerController(gain=1.0, max_speed=0.5, line_search=True, escape=False)
+    law = VisibilityPowerController(gain=1.0 / env.area, max_speed=0.5, line_search=True, escape=False)
     x, r = [(0.5, 2.0), (7.5, 2.0)], [0.8, 0.8]  # 7 apart: far beyond 0.8 + 0.8 + 2 steps
     views = _views(env, x, r, law, dt=0.05)
-    plain = VisibilityPowerController(gain=1.0, max_speed=0.5, escape=False)
+    plain = VisibilityPowerController(gain=1.0 / env.area, max_speed=0.5, escape=False)
     for v in views:
         u = plain(v)
         assert np.hypot(*u) > 1e-3  # each is pushed off its wall
@@ -275,7 +281,7 @@ def test_robots_far_apart_move_together():
 def test_an_idle_neighbour_does_not_make_anyone_wait():
     """A disc inside another's contributes nothing, so (escape off) it will not move: no need to wait for it."""
     env = Environment([(0, 0), (4, 0), (4, 4), (0, 4)])
-    law = VisibilityPowerController(gain=1.0, max_speed=0.5, line_search=True, escape=False)
+    law = VisibilityPowerController(gain=1.0 / env.area, max_speed=0.5, line_search=True, escape=False)
     x, r = [(0.6, 2.0), (0.7, 2.0)], [1.0, 0.3]  # robot 1 nested in robot 0's disc, cut by x = 0
     for clock in range(20):
         views = _views(env, x, r, law, dt=0.05, clock=clock)
@@ -290,7 +296,7 @@ def test_convex_room_far_from_kinks_gives_the_plain_law_exactly():
     env = Environment([(0, 0), (4, 0), (4, 4), (0, 4)])
     # three overlapping discs well inside the room: smooth H, every robot pushed by its lens arcs
     x, r = np.array([(1.6, 1.9), (2.4, 2.0), (2.0, 2.6)]), np.array([0.6, 0.7, 0.5])
-    plain = VisibilityPowerController(gain=1.0, max_speed=0.5, escape=False)
+    plain = VisibilityPowerController(gain=1.0 / env.area, max_speed=0.5, escape=False)
     checked = dataclasses.replace(plain, line_search=True, take_turns=False)
     run = rollout(env, x, r, plain, steps=20, dt=0.05)
     for pos in run.positions:

@@ -1,14 +1,16 @@
-"""Baseline: the unlimited-range visibility law (Lu, Choi & Wang 2011), the r → ∞ case of eq. (34).
+"""The paper's law for sensors of unlimited range: eq. (34), the r → ∞ case of eq. (17).
 
-Source: B. Lu, J. Choi, Y. Wang ("visibility-based Voronoi diagram" coverage
-with omnidirectional cameras of unlimited range, 2011), in the form the paper
-gives it in Remark 3: with unlimited sensors ∂V_i ∩ ∂B_i is empty (R_∞ exceeds
-the diameter of A, so no arc of ∂B_i lies inside A) and the law (17) keeps
-only its frontier term,
+Source: Kantaros, Thanou & Tzes (2015), Sec. 3, Remark 3 (second point): with
+sensors of unlimited range (the sensing model of Lu, Choi & Wang (2011))
+∂V_i ∩ ∂B_i is empty (R_∞ exceeds the diameter of A, so no arc of ∂B_i lies
+inside A) and the law (17) keeps only its frontier term,
 
     u_i = proj_∂A(u_i,b),   u_i,b = Σ_l −n_o/‖p_r,l − x_i‖ ∫_{δmin}^{δmax} φ(p_r,l + δ n_p) δ dδ   (34)
 
-over the frontier pieces P_i of i's (now unlimited) power cell.
+over the frontier pieces P_i of i's (now unlimited) power cell.  This is the
+paper's own gradient law, not Lu et al.'s: theirs is a Lloyd law on the
+visibility-based Voronoi diagram that discards disconnected parts of cells
+(Sec. 1, Remark 1), in :mod:`controllers.visibility_voronoi_lloyd`.
 
 Derivation of the uniform-φ form.  A point of a frontier is q = p_r + δ n_p
 (eq. 23), n_p = (p_r − x_i)/‖p_r − x_i‖, δ = ‖q − p_r‖.  Since p_r does not
@@ -21,7 +23,10 @@ eq. (28).  With φ ≡ c the inner integral is c ∫ δ dδ = c (δmax² − δm
 
     u_i,b = Σ_l −n_o c (‖p_b,l − p_r,l‖² − ‖p_a,l − p_r,l‖²) / (2 ‖p_r,l − x_i‖),
 
-with c = 1/|A| for the uniform density of H (eq. 2).
+with c = 1/|A| for the uniform density of H (eq. 2).  The gain multiplies
+|A| · u_i,b (:func:`controllers.base.covered_area_gradient`), as in the paper's
+law: for the uniform density that is the same sum with c = 1, the gradient of
+the covered area, so no |A| is needed.
 
 Implementation: a thin wrapper around the paper's controller
 (``VisibilityPowerController(unlimited=True)``: every radius, the robot's and
@@ -43,30 +48,31 @@ from controllers.base import LocalView, check_gains, check_view
 from controllers.visibility_power import VisibilityPowerController, local_gradient
 from sim.errors import InvalidParameter
 
-__all__ = ["UnlimitedVisibilityController"]
+__all__ = ["PaperUnlimitedController"]
 
 _PAPER_DEFAULTS = {f.name: f.default for f in dataclasses.fields(VisibilityPowerController)}
 
 
 @dataclass(frozen=True)
-class UnlimitedVisibilityController:
-    """Lu-Choi-Wang (2011) unlimited-range visibility coverage: eq. (34).
+class PaperUnlimitedController:
+    """The paper's law with every sensor unlimited: eq. (34).
 
     Parameters
     ----------
     gain : float
-        Positive finite gain on the gradient (units 1/length: H is a fraction).
+        Positive finite gain (1/s) on the gradient of the covered area, as in
+        ``VisibilityPowerController``.
     max_speed : float
-        Positive speed limit (``inf`` for none); the direction is kept.
+        Positive speed limit (length units per second); ``inf``, the default, for none.
     max_turn_rate : float
-        The paper controller's cap on the speed near a reflex vertex (see
-        ``VisibilityPowerController``), with the same default.
+        The paper controller's cap on the speed near a reflex vertex, in rad/s
+        (see ``VisibilityPowerController``), with the same default.
 
     The law is exact when the local view was built with unlimited radii
     (``r = inf``): B_c^i (radius r_i + R_max, eq. 12) then holds every robot, as
     unlimited sensors need.  A view built with finite radii knows only the
     robots within r_i + R_max, and the law then ignores the cells of the others
-    (Lu et al.'s law with range-limited communication).
+    (eq. 34 with range-limited communication).
 
     Examples
     --------
@@ -78,13 +84,13 @@ class UnlimitedVisibilityController:
     >>> from controllers.base import local_views
     >>> from sim.geometry.environment import Environment
     >>> env = Environment([(0, 0), (1, 0), (1, 0.5), (0.5, 0.5), (0.5, 1.5), (0, 1.5)])
-    >>> law = UnlimitedVisibilityController(gain=1.0, max_speed=10.0)
+    >>> law = PaperUnlimitedController()
     >>> np.round(law.gradient(local_views(env, [(0.75, 0.25)], [math.inf])[0]), 12).tolist()
     [-0.5, -0.5]
     """
 
-    gain: float = 1.0
-    max_speed: float = 0.2
+    gain: float = _PAPER_DEFAULTS["gain"]
+    max_speed: float = _PAPER_DEFAULTS["max_speed"]
     max_turn_rate: float = _PAPER_DEFAULTS["max_turn_rate"]
     _law: VisibilityPowerController = field(init=False, repr=False, compare=False)
 
@@ -106,7 +112,7 @@ class UnlimitedVisibilityController:
         object.__setattr__(self, "_law", law)
 
     def gradient(self, view: LocalView) -> np.ndarray:
-        """u_i,b of eq. (34) from robot i's local view (before projection, gain and limits)."""
+        """u_i,b of eq. (34) from robot i's local view (∂H/∂x_i, H a fraction; before projection, gain and limits)."""
         check_view(type(self).__name__, view)
         return local_gradient(view, unlimited=True)
 
