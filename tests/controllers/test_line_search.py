@@ -364,7 +364,7 @@ def test_the_view_holds_every_robot_one_step_of_each_can_bring_into_reach():
 
 def test_missing_period_clock_or_reach_names_the_robot():
     env = Environment([(0, 0), (2, 0), (2, 2), (0, 2)])
-    law = VisibilityPowerController(line_search=True)
+    law = VisibilityPowerController(line_search=True, max_speed=0.2)  # two steps of 0.05 · 0.2
     x, r = [(0.5, 0.5), (1.5, 1.5)], [0.4, 0.4]
     with pytest.raises(ValueError, match=r"robot 0: .*needs the control period.*period=None"):
         law(local_views(env, x, r)[0])
