@@ -365,11 +365,17 @@ class VisibilityPowerController:
         A robot that contributes nothing (its disc inside the union of its
         neighbours' discs) moves toward the uncovered area it can see until it
         contributes (:func:`controllers.local_check.escape_direction`).  On by
-        default: from packed starts it lifts the coverage the law reaches (a
-        depot start in a 40 m office: 29 % to 50 % of |A|; corner starts in
-        area-8 rooms: 40 % to 59-91 %), and from the spread starts of the
-        paper's studies it changes H by at most ±1.3 points; off, such a robot
-        idles as in the paper (the paper's studies set it off).
+        default for user scenarios: its moves cannot lower H (a robot that
+        contributes nothing), and from corner starts in area-8 rooms (the
+        paper's ten radii plus 2 or 4 of radius 0.5, default settings, the line
+        search on, 150 s) it reaches 92-99.9 % of C_max.  It does not lift a
+        swarm out of a local maximum where every robot contributes (a depot in
+        a corridor, 12 robots of radius 4-6 m in a 40 m office: 42-45 % of
+        C_max, against 79 % from a spread start), and with ``take_turns`` a
+        robot that may escape makes its lower-priority neighbours wait (an idle
+        robot without escape provably stays and blocks no one).  Off, such a
+        robot idles as in the paper (the paper's studies set it off: study 3's
+        idle node is one of its claims).
     take_turns : bool
         With the line search: a robot waits while a neighbour of higher priority
         might move within reach of its disc, so that neighbours never move in
