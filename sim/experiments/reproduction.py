@@ -15,7 +15,7 @@ environments go to ``OUT/trials``.
 
 Modes.  ``full``: the bundled run settings, 10 trials per claim.  ``quick``
 (what CI runs): the same pipeline with 3 trials and coarser runs (every run at
-ctrl_dt = 0.1 s, at most 20 s simulated, 25 s for studies 4 and 5, studies
+ctrl_dt = 0.1 s, at most 20 s simulated, 60 s for studies 4 and 5, studies
 recorded every second control step) and Fig. 19 at 5 of its 21 values of k;
 its numbers are those of shorter runs and can differ from the full mode's.
 Trials run Fig. 19 at those 5 values of k in both modes.

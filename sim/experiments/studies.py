@@ -53,8 +53,9 @@ __all__ = [
     "trial_overrides",
 ]
 
-QUICK = {"ctrl_dt": 0.1, "duration": 20.0, "duration_long": 25.0, "record_every": 2}
-"""Quick-mode settings: every run at ctrl_dt = 0.1 s, at most 20 s simulated (25 s for the long roles),
+QUICK = {"ctrl_dt": 0.1, "duration": 20.0, "duration_long": 60.0, "record_every": 2}
+"""Quick-mode settings: every run at ctrl_dt = 0.1 s, at most 20 s simulated (60 s for the long roles:
+with the turn-taking of the step check the robots of studies 4 and 5 need that long to spread),
 studies recorded every second control step."""
 
 

@@ -234,7 +234,7 @@ def test_the_law_started_next_to_a_pinch_stays_in_its_wedge_and_h_never_falls(ca
         if np.array_equal(a, P):
             starts.append(a + 2.0**-30 * (b - a))
     laws = [
-        VisibilityPowerController(gain=10.0, max_speed=1.0, max_turn_rate=1.0, line_search=True, env=env),
+        VisibilityPowerController(gain=10.0, max_speed=1.0, max_turn_rate=1.0, line_search=True),
         VisibilityPowerController(gain=10.0, max_speed=1.0, max_turn_rate=1.0),
     ]
     for x0 in starts:
@@ -252,7 +252,7 @@ def test_a_robot_at_a_pinch_with_the_line_search_keeps_every_wedge():
     """At a pinch H counts every wedge's fan; any step into one wedge loses the others, so it stays."""
     env = pinch_domain("two_rooms")
     P = np.array([0.0, 4.0])
-    law = VisibilityPowerController(gain=10.0, max_speed=1.0, max_turn_rate=1.0, line_search=True, env=env)
+    law = VisibilityPowerController(gain=10.0, max_speed=1.0, max_turn_rate=1.0, line_search=True)
     run = rollout(env, [P], [3.0], law, steps=10, dt=0.05)
     assert np.diff(run.coverage).min() >= -ROUND_OFF
     assert run.positions[-1, 0].tolist() == P.tolist()

@@ -234,9 +234,15 @@ def test_bad_options(capsys):
 # Every check of Section 4 that the bundled reconstructions reproduce in quick mode, so that a change to
 # the law, the world or a scenario that loses one fails here.  Not among them: study 1's ">= 99 % of
 # C_max" (the law's local maxima stay near 97 % even in a convex domain, the full report's probe), study 2
-# from outside the corridors (no node enters a corridor, H reaches C_max), and the H(t)-monotone rows of
-# studies 1-4 at 1e-6 (the sampled law steps over kinks of H; see the report).
+# from outside the corridors (no node enters a corridor, H reaches C_max).  The H(t)-monotone rows of
+# studies 1-4 hold since their law checks each step on local data, robots taking turns
+# (controllers.local_check).
 EXPECTED_MET = {
+    "study1-monotone",
+    "study2-monotone",
+    "study2-hall-monotone",
+    "study3-monotone",
+    "study4-monotone",
     "study3-idle",
     "study3-geodesic",
     "study3-tessellation",
