@@ -365,17 +365,17 @@ class VisibilityPowerController:
         A robot that contributes nothing (its disc inside the union of its
         neighbours' discs) moves toward the uncovered area it can see until it
         contributes (:func:`controllers.local_check.escape_direction`).  On by
-        default for user scenarios: its moves cannot lower H (a robot that
-        contributes nothing), and from corner starts in area-8 rooms (the
-        paper's ten radii plus 2 or 4 of radius 0.5, default settings, the line
-        search on, 150 s) it reaches 92-99.9 % of C_max.  It does not lift a
-        swarm out of a local maximum where every robot contributes (a depot in
-        a corridor, 12 robots of radius 4-6 m in a 40 m office: 42-45 % of
-        C_max, against 79 % from a spread start), and with ``take_turns`` a
-        robot that may escape makes its lower-priority neighbours wait (an idle
-        robot without escape provably stays and blocks no one).  Off, such a
-        robot idles as in the paper (the paper's studies set it off: study 3's
-        idle node is one of its claims).
+        default for user scenarios: its moves cannot lower H (the robot
+        contributes nothing), and with the default law (no line search) it
+        lifts a depot start (12 robots of radius 4-6 m, 1.5 m apart in the
+        corridor of a 40 m x 25 m office, 150 s in the world) from 28.1 % to
+        41.6 % of C_max; with the line search, 45.3 %.  It does not lift a swarm
+        out of a local maximum where every robot contributes (the same office
+        from a spread start: 79.2 %), and with ``take_turns`` a robot that may
+        escape makes its lower-priority neighbours wait, where an idle robot
+        without escape provably stays and blocks no one.  Off, such a robot
+        idles as in the paper (the paper's studies set it off: study 3's idle
+        node is one of its claims).
     take_turns : bool
         With the line search: a robot waits while a neighbour of higher priority
         might move within reach of its disc, so that neighbours never move in
