@@ -236,7 +236,8 @@ def test_bad_options(capsys):
 # C_max" (the law's local maxima stay near 97 % even in a convex domain, the full report's probe), study 2
 # from outside the corridors (no node enters a corridor, H reaches C_max).  The H(t)-monotone rows of
 # studies 1-4 hold since their law checks each step on local data, robots taking turns
-# (controllers.local_check).
+# (controllers.local_check).  Study 5's full coverage is lost to the same check: its unlimited
+# sensors gain only through frontiers swinging into the shadow, which no local data can vouch for.
 EXPECTED_MET = {
     "study1-monotone",
     "study2-monotone",
@@ -248,7 +249,6 @@ EXPECTED_MET = {
     "study3-tessellation",
     "study4-passage",
     "study4-vp-final",
-    "study5",
     "study5-strip",
     "study5-monotone",
     "fig19-monotone",
