@@ -32,7 +32,7 @@ import time
 
 import numpy as np
 
-from controllers.base import local_views
+from controllers.base import effective_radii, local_views, view_reach
 from sim.envs.observation import SPEED_FRACTION, Layout, encode
 from sim.errors import InvalidInput, InvalidParameter, WorldError
 from sim.experiments import Scenario, build_world, load_scenario
@@ -128,6 +128,8 @@ class CoverageEngine:
         self.n = scenario.robots.n
         self.start = start
         self.held = HeldVelocity(self.n)
+        self.law = scenario.controller.make(scenario.env)
+        """The scenario's own law (the views are built for it; the world runs the agents' velocities)."""
         self.world = self._build(scenario)
         run = scenario.run
         self.layout = Layout.of(
@@ -216,8 +218,21 @@ class CoverageEngine:
         """Every robot's :class:`controllers.base.LocalView`, built as :meth:`World.step` builds it."""
         if self._views is None:
             w = self.world
+            # the scenario's law, as World.step serves it: the shared clock, the reach it asks for
+            # and, when the robots' bodies collide, their radius as the clearance from the walls
+            period = w.config.ctrl_dt
+            reach = view_reach(self.law, period, float(effective_radii(self.env, w.radii).max()))
+            clearance = w.body_radius if w.options.contact == "body" else 0.0
             self._views = local_views(
-                self.env, self.positions, w.radii, w.config.density, self._sensed, period=w.config.ctrl_dt
+                self.env,
+                self.positions,
+                w.radii,
+                w.config.density,
+                self._sensed,
+                period,
+                w.steps,
+                reach,
+                clearance,
             )
         return self._views
 

@@ -142,9 +142,9 @@ def test_an_action_of_one_is_the_speed_unit():
     x0 = env.recording().positions[0, 1]
     env.step({"robot_0": [0.0, 0.0], "robot_1": [1.0, 0.0], "robot_2": [0.0, 0.0]})
     dx = env.recording().positions[1, 1] - x0
-    # the velocity actuator tracks u with time constant m/kv = 5 ms, so over one 50 ms step the robot
-    # covers V·(T − τ(1 − e^(−T/τ))) = 0.9·V·T; 0.85-1.0 leaves room for the integrator
-    assert 0.85 * env.speed * 0.05 <= dx[0] <= env.speed * 0.05 and abs(dx[1]) < 1e-9
+    # the world sets the joint velocity to u at the start of the period and the actuator holds it,
+    # so over one 50 ms step the robot covers V·T (to the round-off of 10 physics steps)
+    assert dx[0] == pytest.approx(env.speed * 0.05, rel=1e-12) and abs(dx[1]) < 1e-9
 
 
 def test_walls_hold_robots_driven_at_the_bound():
