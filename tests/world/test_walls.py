@@ -79,7 +79,7 @@ def test_the_papers_law_projects_on_the_wall_in_the_world():
     """Study 5's robot 1 meets a wall at 2 s: there its gradient points out of A, and the law's own
     eq.-(30) branch turns it along the wall, so it slides on ∂A instead of pushing into it."""
     env = Environment(STUDY5)
-    law = controllers.make("visibility-power")
+    law = controllers.make("visibility-power", {"escape": False})  # the paper's law
     r = [math.inf, math.inf]
     world = World(env, [(0.3, 0.3), (1.2, 0.5)], r, law)
     eps = 1e-6 * env.diameter
@@ -167,11 +167,11 @@ SCALES = [0.01, 40.0, 1000.0]
 
 
 def _study5_run(scale: float, duration: float):
-    """The paper's law (defaults) on study 5's map scaled by ``scale``: robot 1 meets a wall at 2 s
+    """The paper's law (defaults, escape off) on study 5's map scaled by ``scale``: robot 1 meets a wall at 2 s
     and is held on it, so the run exercises the contacts, the probe and the hold."""
     env = Environment(np.array(STUDY5) * scale)
     x = np.array([(0.3, 0.3), (1.2, 0.5)]) * scale
-    world = World(env, x, [math.inf, math.inf], controllers.make("visibility-power"))
+    world = World(env, x, [math.inf, math.inf], controllers.make("visibility-power", {"escape": False}))
     return world.run(duration)
 
 
