@@ -64,6 +64,11 @@ def test_every_claim_has_source_tolerance_kind_and_robustness(quick):
         assert c["source"] and c["tolerance"] and c["paper"] and c["ours"] and isinstance(c["met"], bool)
         assert c["kind"] in (CHECK, BY_CONSTRUCTION)
         r = c["robustness"]
+        if report["sections"][c["study"]]["trials"] is None:
+            # a study without a trial family (the extension study's fixed packed starts): no robustness
+            assert not report["sections"][c["study"]]["extension"] or (r["trials"], r["met"]) == (0, 0)
+            assert report["sections"][c["study"]]["extension"], c["id"]  # every paper study has trials
+            continue
         assert r["trials"] == report["trials"] and 0 <= r["met"] <= r["trials"]
         assert r["met"] == sum(r["verdicts"]) and len(r["values"]) == r["trials"]
         assert r["seed"].startswith("numpy.random.default_rng([2015") and r["rule"] and r["environment"]
