@@ -373,7 +373,10 @@ class VisibilityPowerController:
         out of a local maximum where every robot contributes (the same office
         from a spread start: 79.2 %), and with ``take_turns`` a robot that may
         escape makes its lower-priority neighbours wait, where an idle robot
-        without escape provably stays and blocks no one.  Off, such a robot
+        without escape provably stays and blocks no one: with the line search,
+        escape ends lower in short runs (the reproduction's quick extension
+        rows, study 3's robots for 20 s: depot 75.7 % without, 60.9 % with;
+        corner 43.4 % and 23.5 %).  Off, such a robot
         idles as in the paper (the paper's studies set it off: study 3's idle
         node is one of its claims).
     take_turns : bool
