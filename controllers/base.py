@@ -22,6 +22,7 @@ import numpy as np
 from sim.errors import InvalidParameter, InvalidRobots
 from sim.geometry.environment import Environment
 from sim.geometry.geodesic import wedge_fans
+from sim.geometry.neighbours import communication_lists
 from sim.geometry.union import Density, as_density, effective_radii, validate_robots
 from sim.geometry.visibility import Visibility, visibility
 
@@ -174,7 +175,9 @@ def local_view(
         _check_reach(reach),
         _check_reach(clearance, "clearance"),
     )
-    return _view(env, x, r, i, d, density, visibilities, *extra)
+    mask = d <= r[i] + float(r.max()) + extra[2]
+    mask[i] = False
+    return _view(env, x, r, i, np.flatnonzero(mask), density, visibilities, *extra)
 
 
 def _check_period(period) -> float | None:
@@ -204,27 +207,26 @@ def _check_reach(reach, key: str = "reach") -> float:
 
 
 def _view(
-    env, x, r, i, d, density, visibilities, period=None, clock=None, reach=0.0, clearance=0.0
+    env, x, r, i, nb, density, visibilities, period=None, clock=None, reach=0.0, clearance=0.0, radii=None
 ) -> LocalView:
-    r_max = float(r.max())
-    mask = d <= r[i] + r_max + reach
-    mask[i] = False
-    nb = np.flatnonzero(mask)
+    """Robot i's view with the neighbours ``nb`` (ascending indices of B_c^i); ``radii`` = (R_max, R_∞)."""
+    r_max, r_inf = (float(r.max()), unlimited_radius(env)) if radii is None else radii
 
     def vis_of(j):
         return visibilities[j] if visibilities is not None else visibility(env, x[j])
 
+    ids = nb.tolist()
     return LocalView(
         index=i,
         position=x[i].copy(),
         radius=float(r[i]),
         visibility=vis_of(i),
-        neighbour_ids=tuple(nb.tolist()),
+        neighbour_ids=tuple(ids),
         neighbour_positions=x[nb],
         neighbour_radii=r[nb],
-        neighbour_visibility=tuple(vis_of(j) for j in nb),
+        neighbour_visibility=tuple(vis_of(j) for j in ids),
         r_max=r_max,
-        r_inf=unlimited_radius(env),
+        r_inf=r_inf,
         area=env.area,
         density=density,
         period=period,
@@ -237,7 +239,11 @@ def _view(
 def local_views(
     env, positions, radii, density=None, visibilities=None, period=None, clock=None, reach=0.0, clearance=0.0
 ) -> list[LocalView]:
-    """All n local views, sharing one visibility computation per robot (the rest as in :func:`local_view`)."""
+    """All n local views, sharing one visibility computation per robot (the rest as in :func:`local_view`).
+
+    The communication discs B_c^i (widened by ``reach``) come from one grid search over the
+    robots (:func:`sim.geometry.neighbours.communication_lists`), not from all pairs.
+    """
     extra = (
         _check_period(period),
         _check_clock(clock),
@@ -248,8 +254,12 @@ def local_views(
     r = effective_radii(env, r)
     density = as_density(env, density)
     vis = visibilities if visibilities is not None else [visibility(env, p) for p in x]
-    d = np.hypot(x[:, None, 0] - x[None, :, 0], x[:, None, 1] - x[None, :, 1])
-    return [_view(env, x, r, i, d[i], density, vis, *extra) for i in range(len(x))]
+    radii = (float(r.max()), unlimited_radius(env))
+    ptr, idx = communication_lists(x, r, radii[0] + extra[2])
+    return [
+        _view(env, x, r, i, idx[ptr[i] : ptr[i + 1]], density, vis, *extra, radii=radii)
+        for i in range(len(x))
+    ]
 
 
 def view_reach(controller, period: float, r_max: float) -> float:

@@ -7,6 +7,7 @@ tested without physics.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -14,6 +15,7 @@ import numba
 import numpy as np
 
 from controllers.base import effective_radii, local_views, validate_robots, view_reach
+from controllers.events import FAIL, RobotEvent, Schedule
 from sim.errors import InvalidParameter
 from sim.geometry.environment import Environment
 from sim.geometry.geodesic import pinches
@@ -54,7 +56,8 @@ def clip_step(env: Environment, x, step) -> np.ndarray:
     that of its wedge, and it never leaves the pinch into another one.  A robot that starts at a
     pinch leaves it into the wedge its step points into (eqs. 30-31 choose one,
     :func:`controllers.base.project_at_boundary`).  A move past a pinch within
-    one wedge (along two walls in line) goes on.
+    one wedge (along two walls in line) goes on.  A move from a point of ∂A out of A (through
+    the wall it starts on, however thin the obstacle behind it) stays where it is.
 
     Examples
     --------
@@ -77,8 +80,10 @@ def clip_step(env: Environment, x, step) -> np.ndarray:
     edges = np.ascontiguousarray(env.edges)
     pin = pinches(env)
     start, rest = x, step
+    t = _first_wall_hit(x[0], x[1], step[0], step[1], edges)
+    if _leaves_at_start(env, pin.tol, x + 0.5 * min(t, 1.0) * step):
+        return x.copy()
     while True:
-        t = _first_wall_hit(start[0], start[1], rest[0], rest[1], edges)
         if t >= 1.0:
             break
         # a robot already on ∂A that moves along it hits its own wall at t ≈ 0: allowed
@@ -89,6 +94,7 @@ def clip_step(env: Environment, x, step) -> np.ndarray:
         # the walls met at a pinch passed inside one wedge end there: go on from the pinch
         start, rest = pin.points[j], (1.0 - t) * rest
         target = start + rest
+        t = _first_wall_hit(start[0], start[1], rest[0], rest[1], edges)
     if not env.contains(target):
         # Round-off put the end a hair outside A.  Staying put would freeze a robot that
         # presses on a wall for good, so back off along the step first.
@@ -98,6 +104,16 @@ def clip_step(env: Environment, x, step) -> np.ndarray:
                 return _short_of_pinches(env, x, p)
         return x.copy()
     return _short_of_pinches(env, x, target)
+
+
+def _leaves_at_start(env: Environment, tol: float, mid: np.ndarray) -> bool:
+    """Whether a move that meets no wall before ``mid`` (half way to its first hit) left A at once.
+
+    A move from a point of ∂A that heads out of A meets its own wall at t = 0, which the hit test
+    skips (a move along a wall would stop there); then the whole stretch up to the next hit is
+    outside A, and ``mid`` with it, by more than round-off.
+    """
+    return not env.contains(mid) and env.boundary_distance(mid) > tol
 
 
 def _passed_pinch(env: Environment, pin, x: np.ndarray, hit: np.ndarray, d: np.ndarray) -> int:
@@ -154,11 +170,17 @@ def _short_of_pinches(env: Environment, x: np.ndarray, end: np.ndarray) -> np.nd
 
 @dataclass(frozen=True, eq=False)
 class Rollout:
-    """Positions (T, n, 2) and H (T,) of a kinematic rollout."""
+    """Positions (T, n, 2) and H (T,) of a kinematic rollout.
+
+    With events, ``alive`` (T, n) says which robots were in play at each step, and ``fired`` holds
+    ``(event index, step, H just before, H just after)`` for each event; ``None`` and ``()`` without.
+    """
 
     positions: np.ndarray
     coverage: np.ndarray
     dt: float
+    alive: np.ndarray | None = None
+    fired: tuple = ()
 
 
 def rollout(
@@ -170,11 +192,15 @@ def rollout(
     steps: int,
     dt: float = 0.025,
     density: Density | None = None,
+    events: Schedule | tuple[RobotEvent, ...] = (),
 ) -> Rollout:
     """Integrate eq. (1), x_i ← x_i + dt·u_i, each u_i from robot i's local view.
 
     A step is stopped where it would cross ∂A.  Near reflex vertices the law
     itself limits its speed (``max_turn_rate`` of the paper's controller).
+    ``events`` are robot failures and arrivals, fired as the world fires them
+    (:mod:`controllers.events`): the robots out of play stay put and are left
+    out of the views and of H.
 
     Examples
     --------
@@ -186,6 +212,12 @@ def rollout(
     """
     if not (dt > 0 and math.isfinite(dt)):
         raise InvalidParameter("rollout", "dt", f"must be positive, got {dt!r}")
+    schedule = (
+        events if isinstance(events, Schedule) else Schedule(len(np.reshape(positions, (-1, 2))), events)
+    )
+    if schedule.events:
+        x, r = validate_robots(env, *schedule.with_joins(positions, radii))
+        return _rollout_events(env, x, r, controller, steps, dt, density, schedule)
     x, r = validate_robots(env, positions, radii)
     # one visibility polygon per robot per step, shared by H and the local views
     vis = [visibility(env, p) for p in x]
@@ -201,3 +233,51 @@ def rollout(
         xs.append(x.copy())
         hs.append(coverage(env, x, r, density, vis))
     return Rollout(np.array(xs), np.array(hs), dt)
+
+
+def _rollout_events(env, x, r, controller, steps, dt, density, schedule: Schedule) -> Rollout:
+    """:func:`rollout` with failures and arrivals: the law and H see the robots in play only."""
+    alive = schedule.initial_alive()
+    fired: list = []
+
+    def h_of(x, vis):
+        live = np.flatnonzero(alive)
+        if not len(live):
+            return 0.0
+        return coverage(env, x[live], r[live], density, [vis[i] for i in live])
+
+    def fire(step, x, vis):
+        for k in schedule.due(step, dt, len(fired)):
+            e = schedule.events[k]
+            before = h_of(x, vis)
+            alive[e.robot] = e.kind != FAIL
+            fired.append((k, step, before, h_of(x, vis)))
+
+    vis = [visibility(env, p) for p in x]
+    fire(0, x, vis)
+    xs, hs, lives = [x.copy()], [h_of(x, vis)], [alive.copy()]
+    for s in range(steps):
+        fire(s, x, vis)
+        live = np.flatnonzero(alive)
+        if len(live):
+            reach = view_reach(controller, dt, float(effective_radii(env, r[live]).max()))
+            views = local_views(
+                env, x[live], r[live], density, [vis[i] for i in live], period=dt, clock=s, reach=reach
+            )
+            # the views name robots by their own ids, as the world's do
+            views = [
+                dataclasses.replace(
+                    v, index=int(i), neighbour_ids=tuple(int(live[j]) for j in v.neighbour_ids)
+                )
+                for i, v in zip(live, views, strict=True)
+            ]
+            x = x.copy()
+            for i, v in zip(live, views, strict=True):
+                u = np.asarray(controller(v), dtype=float).reshape(2)
+                x[i] = clip_step(env, x[i], dt * u)
+            vis = [visibility(env, p) for p in x]
+        fire(s + 1, x, vis)
+        xs.append(x.copy())
+        hs.append(h_of(x, vis))
+        lives.append(alive.copy())
+    return Rollout(np.array(xs), np.array(hs), dt, np.array(lives), tuple(fired))

@@ -8,23 +8,30 @@ rendering process holds a GL context and its threads, and not
 multiprocessing's spawn, which re-runs the caller's main script) in its own
 session, so Ctrl-C reaches only the rendering process, which then ends the
 worker.  Requests and results are pickles over its stdin and stdout, in
-order.  It takes ~1 s to start, hence :data:`POOL_MIN_FRAMES`.
+order.  It takes ~1 s to start, hence :data:`POOL_MIN_FRAMES`.  Requests are
+written by a thread of their own: with hundreds of robots a request and a
+result each outgrow a pipe's buffer, and a renderer that wrote its requests
+ahead itself would block on a full stdin while the worker blocks on a full
+stdout, waiting for it to read.
 
-This module imports only the geometry and :mod:`sim.viz.shapes`, so the
-worker starts without loading MuJoCo or the renderer.
+This module imports only the geometry, :mod:`sim.viz.shapes` and
+:mod:`sim.viz.raster`, so the worker starts without loading MuJoCo or the renderer.
 """
 
 from __future__ import annotations
 
 import os
 import pickle
+import queue
 import subprocess
 import sys
+import threading
 from collections import deque
 from pathlib import Path
 
 from sim.errors import InvalidParameter, RenderError
 from sim.geometry import Environment, cells
+from sim.viz.raster import region_outlines
 from sim.viz.shapes import cell_triangles
 
 __all__ = ["POOL_MIN_FRAMES", "InlineGeometry", "ProcessGeometry", "geometry_pool", "serve"]
@@ -80,11 +87,23 @@ class ProcessGeometry:
         )
         self.fr = fr
         self.pending: deque = deque()
-        self._send(("env", fr.recording.env.to_json(), fr.radii, fr.tolerance))
+        self._outbox: queue.SimpleQueue = queue.SimpleQueue()
+        self._closing = False
+        self._writer = threading.Thread(target=self._write_requests, daemon=True)
+        self._writer.start()
+        self._send(("env", fr.recording.env.to_json(), fr.radii, fr.tolerance, fr.raster))
 
     def _send(self, msg) -> None:
-        pickle.dump(msg, self.proc.stdin, protocol=pickle.HIGHEST_PROTOCOL)
-        self.proc.stdin.flush()
+        self._outbox.put(msg)
+
+    def _write_requests(self) -> None:
+        """The writer thread: pickle each queued request to the worker's stdin, until ``None``."""
+        while (msg := self._outbox.get()) is not None and not self._closing:
+            try:
+                pickle.dump(msg, self.proc.stdin, protocol=pickle.HIGHEST_PROTOCOL)
+                self.proc.stdin.flush()
+            except (OSError, ValueError):
+                return  # the worker ended (receive() reports it) or its input was closed
 
     def submit(self, fr, k: int):
         """Ask the worker for the cells of recording index ``k`` (unless cached); return a handle."""
@@ -112,6 +131,12 @@ class ProcessGeometry:
 
     def shutdown(self) -> None:
         """Close the worker's input and wait for it to end (kill it after 2 s)."""
+        self._closing = True  # requests still queued are dropped
+        self._outbox.put(None)
+        self._writer.join(timeout=2)
+        if self._writer.is_alive():
+            self.proc.kill()  # the writer waits on a full pipe the worker no longer reads: free it
+            self._writer.join()
         try:
             self.proc.stdin.close()
         except OSError:
@@ -139,18 +164,23 @@ def serve() -> None:
     """The worker loop of :class:`ProcessGeometry` (reads pickled requests on stdin, answers on stdout)."""
     inp, out = sys.stdin.buffer, sys.stdout.buffer
     env = radii = tol = None
+    outlines = False
     while True:
         try:
             msg = pickle.load(inp)
         except EOFError:
             return
         if msg[0] == "env":
-            data, radii, tol = msg[1], msg[2], msg[3]
+            data, radii, tol, outlines = msg[1], msg[2], msg[3], msg[4]
             env = Environment(data["outer"], tuple(data["holes"]), name=data["name"])
             continue
         _, k, positions = msg
         try:
-            answer = ("cells", k, cell_triangles(cells, env, positions, radii, tol))
+            if outlines:  # a raster renderer fills the cells' outlines (sim.viz.raster)
+                value = region_outlines([c.region for c in cells(env, positions, radii)], tol)
+            else:
+                value = cell_triangles(cells, env, positions, radii, tol)
+            answer = ("cells", k, value)
         except Exception as exc:  # reported to the parent, which raises it as a RenderError
             answer = ("error", k, f"{type(exc).__name__}: {exc}")
         pickle.dump(answer, out, protocol=pickle.HIGHEST_PROTOCOL)
@@ -161,7 +191,8 @@ def geometry_pool(fr, cells_fn, n_render: int, worker: bool | None):
     """The cell source for rendering ``n_render`` frames with ``fr``: a worker process or inline.
 
     ``worker=None`` picks the worker for at least :data:`POOL_MIN_FRAMES`
-    frames with the default cells (a custom ``cells_fn`` cannot be shipped).
+    frames with the default cells (a custom ``cells_fn`` cannot be shipped); a recording with
+    robot events (whose cells are those of the robots in play) has its cells computed inline.
     """
     if worker is None:
         worker = cells_fn is None and n_render >= POOL_MIN_FRAMES
@@ -169,6 +200,6 @@ def geometry_pool(fr, cells_fn, n_render: int, worker: bool | None):
         raise InvalidParameter(
             "a custom cells_fn runs in this process; it cannot be combined with worker=True"
         )
-    if worker and fr.style.cells:
+    if worker and fr.style.cells and fr.alive is None:  # the worker draws cells of every robot
         return ProcessGeometry(fr)
     return InlineGeometry()

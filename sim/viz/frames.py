@@ -14,7 +14,14 @@ mujoco_playground's renderer):
   time (one draw call instead of dozens of line segments);
 * its trajectory so far as a polyline of thin flat ``mjGEOM_BOX`` segments,
   simplified (Douglas-Peucker) to a fraction of a pixel;
+* in a run with robot events, grey crosses on the failed robots (:mod:`sim.viz.marks`);
 * then any extra hooks the caller passes (``overlays``).
+
+After the scene, pixel hooks (``pixel_overlays``) draw into the image; the last of them is the
+heads-up display (:mod:`sim.viz.hud`, ``RenderStyle.hud``): a strip under the map with the time,
+H(t) as a number and a live plot, and a scale bar.  The frame's shape follows A: with
+:func:`fitted_size` its aspect is that of A's bounding box (walls and margin included) plus the
+strip, so no side of it is black.
 
 Why these choices (measured on the 2-core CPU machine, Mesa llvmpipe, 1280x720,
 CPU time per frame): clearing and reading the pixels back cost ~5 ms, a floor
@@ -30,6 +37,12 @@ the model as ``viscov_top``) framing the environment and its walls, so one
 pixel is the same length everywhere and :meth:`FrameRenderer.world_to_pixel`
 is exact.  Vertical planes (the walls' ray faces) are edge-on to it and hidden.
 
+With many robots (``RenderStyle.overlay``, from ``RASTER_MIN_ROBOTS`` on) the
+overlays are drawn into the pixels instead (:mod:`sim.viz.raster`): MuJoCo renders
+the floor and walls once, and each frame fills the cells, circles, trails and
+robot bodies in one compiled scanline pass (1024 robots: ~10 000 geoms and
+~0.4 s a frame as geoms).
+
 MUJOCO_GL must name a working backend before mujoco is first imported;
 ``import sim`` picks ``egl`` unless the user chose one.
 """
@@ -38,17 +51,31 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
-from sim.errors import InvalidParameter, RenderError
+from sim.errors import RenderError
 from sim.geometry import cells
 from sim.viz.colours import robot_colors
+from sim.viz.hud import Hud
+from sim.viz.marks import draw_crosses, failed, live_cell_triangles, robot_rgba
+from sim.viz.plots import length_units
+from sim.viz.posing import RobotPoser
+from sim.viz.raster import RasterOverlays, floor_mask, region_outlines
 from sim.viz.shapes import cell_triangles, ring_mesh, simplify_indices
-from sim.world import build, resolved
+from sim.viz.style import RASTER_MIN_ROBOTS, RenderStyle, fitted_size, strip_rows, view_of
+from sim.world import build
 
-__all__ = ["CAMERA_NAME", "FrameRenderer", "Overlay", "RenderStyle", "render_frame"]
+__all__ = [
+    "CAMERA_NAME",
+    "RASTER_MIN_ROBOTS",
+    "FrameRenderer",
+    "Overlay",
+    "PixelOverlay",
+    "RenderStyle",
+    "fitted_size",
+    "render_frame",
+]
 
 CAMERA_NAME = "viscov_top"
 """Name of the orthographic top-down camera added to the model for rendering."""
@@ -60,73 +87,10 @@ Overlay = Callable[[object, int], None]
 """A render-time hook ``overlay(scene, k)``: append decor geoms to the ``mujoco.MjvScene`` of
 recording index ``k`` (from ``scene.ngeom`` on, at most up to ``scene.maxgeom``)."""
 
-
-@dataclass(frozen=True)
-class RenderStyle:
-    """What the overlays show and how thick they are.
-
-    Attributes
-    ----------
-    cells, sensing, trails : bool
-        Draw each robot's cell, sensing circle, trajectory so far.
-    cell_alpha : float
-        Opacity of the cell fill.
-    cell_blend : {"floor", "gl"}
-        How the translucent fill is made.  ``"floor"`` (default): cells lie on
-        the uniform floor inside A, where nothing else is under them, so the
-        blend α·colour + (1 − α)·floor is computed once and drawn opaque; the
-        pixels are the same as GL blending gives, at half the fill cost (MuJoCo
-        draws a transparent geom in two passes).  Falls back to ``"gl"`` when
-        the model has no geom named ``floor``.  ``"gl"``: GL alpha blending.
-    trail_tolerance_px : float
-        Largest distance between a drawn trajectory and the recorded one, in pixels.
-    line_px : float
-        Width of sensing circles and trajectories, in pixels.
-    tolerance_px : float
-        Largest distance between a drawn polygon or polyline and the true curve, in pixels.
-    margin : float
-        Empty border around the environment's bounding box, as a fraction of its size.
-    robot_px : float
-        Smallest drawn radius of a robot's body, in pixels (bodies smaller than
-        that are enlarged in the picture only).
-    still_px : float
-        :func:`sim.viz.video.render_video` repeats the previous frame instead of
-        rendering when no robot has moved by more than this many pixels since
-        it (0: render every frame that shows a new sample).
-
-    Examples
-    --------
-    >>> RenderStyle(cell_alpha=0)
-    Traceback (most recent call last):
-    ...
-    sim.errors.InvalidParameter: RenderStyle.cell_alpha must be a positive number, got 0
-    """
-
-    cells: bool = True
-    sensing: bool = True
-    trails: bool = True
-    cell_alpha: float = 0.35
-    cell_blend: str = "floor"
-    line_px: float = 2.5
-    tolerance_px: float = 0.75
-    trail_tolerance_px: float = 1.0
-    margin: float = 0.04
-    robot_px: float = 6.0
-    still_px: float = 0.1
-
-    def __post_init__(self):
-        if self.cell_blend not in ("floor", "gl"):
-            raise InvalidParameter(f"RenderStyle.cell_blend must be 'floor' or 'gl', got {self.cell_blend!r}")
-        for name in ("cell_alpha", "line_px", "tolerance_px", "trail_tolerance_px", "robot_px"):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and v > 0 and math.isfinite(v)):
-                raise InvalidParameter(f"RenderStyle.{name} must be a positive number, got {v!r}")
-        if not 0 < self.cell_alpha <= 1:
-            raise InvalidParameter(f"RenderStyle.cell_alpha must be in (0, 1], got {self.cell_alpha}")
-        if not (isinstance(self.still_px, int | float) and 0 <= self.still_px < 1):
-            raise InvalidParameter(f"RenderStyle.still_px must be in [0, 1) pixels, got {self.still_px!r}")
-        if not 0 <= self.margin < 1:
-            raise InvalidParameter(f"RenderStyle.margin must be in [0, 1), got {self.margin}")
+PixelOverlay = Callable[[np.ndarray, int], None]
+"""A hook ``overlay(image, k)`` drawing into the rendered (H, W, 3) uint8 ``image`` of recording
+index ``k``, in place.  A video frame that repeats the one before is drawn again from the same
+scene image, so a hook must draw the same pixels for the same ``k``."""
 
 
 def _light_gain(model) -> np.ndarray:
@@ -150,75 +114,6 @@ def _light_gain(model) -> np.ndarray:
     return np.maximum(gain, 1e-3)
 
 
-def _view(env, size: tuple[int, int], margin: float) -> tuple[np.ndarray, float]:
-    """Centre and vertical extent (world units) of the view framing A and its walls in an image of ``size``."""
-    W, H = size
-    # frame the walls too: they stand outside A, as thick as the default MJCF makes them
-    walls = resolved(env)
-    pad = walls.margin + walls.thickness
-    xmin, ymin, xmax, ymax = env.bounds
-    xmin, ymin, xmax, ymax = xmin - pad, ymin - pad, xmax + pad, ymax + pad
-    width, height = xmax - xmin, ymax - ymin
-    extent = max(height, width * H / W) * (1 + 2 * margin)
-    return np.array([(xmin + xmax) / 2, (ymin + ymax) / 2]), extent
-
-
-class _RobotPoser:
-    """Writes robot xy positions into ``qpos`` (slide joints or a free joint) or ``mocap_pos``."""
-
-    def __init__(self, model, n: int):
-        import mujoco  # lazy: importing sim.viz must not load MuJoCo (or pick its GL back end)
-
-        self.model = model
-        self.bodies = []
-        self.slides = []  # (robot, qpos address, axis xy, offset)
-        self.frees = []  # (robot, qpos address)
-        self.mocaps = []  # (robot, mocap id)
-        for i in range(n):
-            bid = -1
-            for name in (f"robot{i}", f"robot_{i}", f"r{i}"):
-                bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
-                if bid >= 0:
-                    break
-            if bid < 0:
-                raise RenderError(f"the model has no body for robot {i} (looked for 'robot{i}')")
-            self.bodies.append(bid)
-            base = np.array(model.body_pos[bid][:2], dtype=float)
-            if model.body_mocapid[bid] >= 0:
-                self.mocaps.append((i, int(model.body_mocapid[bid])))
-                continue
-            start, count = int(model.body_jntadr[bid]), int(model.body_jntnum[bid])
-            kinds = [int(model.jnt_type[j]) for j in range(start, start + count)]
-            if kinds and kinds[0] == mujoco.mjtJoint.mjJNT_FREE:
-                self.frees.append((i, int(model.jnt_qposadr[start])))
-                continue
-            slides = [
-                j
-                for j, kind in zip(range(start, start + count), kinds, strict=True)
-                if kind == mujoco.mjtJoint.mjJNT_SLIDE
-            ]
-            if len(slides) < 2:
-                raise RenderError(
-                    f"robot {i} (body {bid}) has neither two slide joints, a free joint, nor mocap"
-                )
-            for j in slides:
-                axis = np.array(model.jnt_axis[j][:2], dtype=float)
-                adr = int(model.jnt_qposadr[j])
-                # a slide joint puts the body at pos + axis (qpos - ref), and qpos0 holds ref
-                self.slides.append((i, adr, axis, float(axis @ base - model.qpos0[adr])))
-
-    def set(self, data, xy: np.ndarray) -> None:
-        for i, adr, axis, offset in self.slides:
-            data.qpos[adr] = axis @ xy[i] - offset
-        for i, adr in self.frees:
-            data.qpos[adr : adr + 2] = xy[i]
-        for i, mid in self.mocaps:
-            data.mocap_pos[mid, :2] = xy[i]
-
-    def geoms_of(self, i: int) -> np.ndarray:
-        return np.flatnonzero(self.model.geom_bodyid == self.bodies[i])
-
-
 class FrameRenderer:
     """Renders frames of one recording; holds the GL context, so close it (or use ``with``).
 
@@ -240,6 +135,8 @@ class FrameRenderer:
     overlays : sequence of Overlay
         Extra render-time hooks, called in order after the built-in overlays
         of ``style`` (cells, sensing circles, trails).
+    pixel_overlays : sequence of PixelOverlay
+        Hooks drawing into the rendered image, called in order before the heads-up display.
 
     Attributes
     ----------
@@ -251,6 +148,10 @@ class FrameRenderer:
         The robots' colours (:func:`sim.viz.colours.robot_colors`).
     overlays : list of Overlay
         The hooks :meth:`render` calls, built-in ones first.
+    pixel_overlays : list of PixelOverlay
+        The hooks :meth:`decorate` calls, the heads-up display (``hud``) last.
+    hud : Hud or None
+        The strip under the map (``style.hud``); the map fills the rows above ``hud.top``.
     cell_frames, dropped_geoms, last_geoms : int
         Frames whose cells were computed, overlay geoms that did not fit in
         the scene, and overlay geoms of the last frame.
@@ -273,6 +174,7 @@ class FrameRenderer:
         cells_fn: Callable | None = None,
         max_geom: int = 20000,
         overlays: Sequence[Overlay] = (),
+        pixel_overlays: Sequence[PixelOverlay] = (),
     ):
         self.recording = recording
         self.style = style or RenderStyle()
@@ -282,18 +184,29 @@ class FrameRenderer:
         if self.positions.ndim != 3 or self.positions.shape[2] != 2 or len(self.positions) == 0:
             raise RenderError(f"recording.positions must have shape (T, n, 2), got {self.positions.shape}")
         self.n = self.positions.shape[1]
+        alive = getattr(recording, "alive", None)  # None: no robot events (or a recording-like object)
+        self.alive = None if alive is None else np.asarray(alive, dtype=bool)  # marks: sim.viz.marks
         self.radii = np.asarray(recording.radii, dtype=float).reshape(-1)
         if len(self.radii) != self.n:
             raise RenderError(f"{self.n} robots in positions but {len(self.radii)} radii")
         if model_xml is None:
             model_xml = build(recording.env, self.positions[0], self.radii)
-        self._center, self._extent = _view(recording.env, self.size, self.style.margin)
+        strip = strip_rows(self.style, *self.size)
+        self._center, self._extent = view_of(recording.env, self.size, self.style.margin, strip)
         self.pixel = self._extent / self.size[1]
         self._line_w = self.style.line_px * self.pixel
         self.tolerance = self.style.tolerance_px * self.pixel
-        self._compile(model_xml)
+        want_raster = self.alive is None and (  # the event marks are scene geoms
+            self.style.overlay == "raster" or (self.style.overlay == "auto" and self.n >= RASTER_MIN_ROBOTS)
+        )
+        self._compile(model_xml, rings=not want_raster)
+        self.light_gain = _light_gain(self.model)
+        if want_raster and self._floor_colour() is None:
+            want_raster = False  # the raster overlays go on a floor of one colour
+            self._compile(model_xml, rings=True)
+        self.raster = want_raster
         self._paint_robots()
-        self._rings = self._ring_poses()
+        self._rings = [] if want_raster else self._ring_poses()
         self._cell_rgba, self.cell_blend = self._cell_colours()
         self._z = 1e-3 * max(self._extent, 1e-9)
         trail_tol = self.style.trail_tolerance_px * self.pixel
@@ -303,21 +216,41 @@ class FrameRenderer:
         self.cell_frames = 0
         self.dropped_geoms = 0
         self.last_geoms = 0
-        self.overlays: list[Overlay] = [
-            hook
-            for on, hook in (
+        built_in = (
+            ()
+            if want_raster
+            else (
                 (self.style.cells, self._draw_cells),
                 (self.style.sensing, self._draw_sensing),
                 (self.style.trails, self._draw_trails),
+                (self.alive is not None, self._draw_failed),
             )
-            if on
-        ] + list(overlays)
+        )
+        self.overlays: list[Overlay] = [hook for on, hook in built_in if on] + list(overlays)
+        self.hud = (
+            Hud(
+                self.size,
+                strip,
+                pixel=self.pixel,
+                times=recording.times,
+                coverage=recording.coverage,
+                max_coverage=recording.max_coverage,
+                units=length_units(recording.env),
+            )
+            if strip
+            else None
+        )
+        if self.hud is not None:
+            for e in getattr(recording, "events", ()):  # a dotted line on the H plot at each robot event
+                self.hud.mark_time(e.fired_at)
+        self.pixel_overlays: list[PixelOverlay] = list(pixel_overlays) + ([self.hud] if self.hud else [])
         self._open_renderer(max_geom)
+        self._raster = self._raster_overlays() if want_raster else None
 
     # -- set-up -------------------------------------------------------------------------------------
 
-    def _compile(self, model_xml: str) -> None:
-        """Compile ``model_xml`` with the top-down camera and the ring meshes added, render settings cut."""
+    def _compile(self, model_xml: str, rings: bool = True) -> None:
+        """Compile ``model_xml`` with the top-down camera (and the ring meshes) added, render settings cut."""
         import mujoco  # lazy: importing sim.viz must not load MuJoCo (or pick its GL back end)
 
         W, H = self.size
@@ -337,23 +270,34 @@ class FrameRenderer:
         cam.fovy = float(self._extent)
         cam.proj = mujoco.mjtProjection.mjPROJ_ORTHOGRAPHIC
         self._ring_of = {}
-        finite = sorted({float(r) for r in self.radii if math.isfinite(r)})
+        finite = sorted({float(r) for r in self.radii if math.isfinite(r)}) if rings else []
         for j, r in enumerate(finite):
             verts, faces = ring_mesh(r, self._line_w, self.tolerance)
             spec.add_mesh(
                 name=f"{RING_PREFIX}{j}", uservert=verts.ravel().tolist(), userface=faces.ravel().tolist()
             )
             self._ring_of[r] = f"{RING_PREFIX}{j}"
+        self._cover_view(spec)
         try:
             self.model = spec.compile()
         except Exception as exc:
             raise RenderError(f"cannot compile the model for rendering: {exc}") from None
         self.data = mujoco.MjData(self.model)
-        self.poser = _RobotPoser(self.model, self.n)
+        self.poser = RobotPoser(self.model, self.n)
         self._option = mujoco.MjvOption()
         # Sensor sites sit above the robot bodies; they would show as dots.
         self._option.sitegroup[:] = 0
         self._hide_edge_on_planes()
+
+    def _cover_view(self, spec) -> None:
+        """Stretch the plane named ``floor`` under the whole view, so no part of the frame is background."""
+        floor = next((g for g in spec.geoms if g.name == "floor"), None)
+        if floor is None:
+            return
+        half = 0.5 * self._extent * np.array([self.size[0] / self.size[1], 1.0])
+        # the floor is centred on A's box; reach every corner of the view from there
+        reach = np.abs(self._center - np.asarray(floor.pos[:2], dtype=float)) + half
+        floor.size = [max(float(floor.size[0]), reach[0]), max(float(floor.size[1]), reach[1]), floor.size[2]]
 
     def _paint_robots(self) -> None:
         """Robot bodies in their colours, lit to show exactly that colour, and at least ``robot_px`` wide."""
@@ -449,6 +393,27 @@ class FrameRenderer:
                 self.model.geom_group[g] = hidden
         self._option.geomgroup[hidden] = 0
 
+    def _raster_overlays(self) -> RasterOverlays:
+        """Hide the robot bodies, render floor and walls once, and set up the raster overlays on that floor."""
+        self.model.geom_group[np.isin(self.model.geom_bodyid, self.poser.bodies)] = (
+            len(self._option.geomgroup) - 1
+        )
+        self.renderer.update_scene(self.data, camera=CAMERA_NAME, scene_option=self._option)
+        self._background = self.renderer.render().copy()
+        floor_rgb, s = self._floor_colour(), self.style
+        return RasterOverlays(
+            positions=self.positions,
+            radii=self.radii,
+            to_pixel=self.world_to_pixel,
+            pixel=self.pixel,
+            colors=self.colors[:, :3],
+            cell_rgb=s.cell_alpha * self.colors[:, :3] + (1.0 - s.cell_alpha) * floor_rgb,
+            widths=(s.line_px, s.tolerance_px, s.robot_px),
+            trail_keep=self._trail_keep,
+            floor=floor_mask(self._background, floor_rgb),
+            show=(s.cells, s.sensing, s.trails),
+        )
+
     # -- geometry ---------------------------------------------------------------
 
     def world_to_pixel(self, points) -> np.ndarray:
@@ -471,12 +436,19 @@ class FrameRenderer:
         return np.stack([col, row], axis=-1)
 
     def cell_triangles(self, k: int) -> list[np.ndarray]:
-        """Per robot, the triangles (m, 3, 2) of its cell at recording index ``k`` (cached)."""
+        """Per robot, the triangles (m, 3, 2) of its cell at recording index ``k`` (cached).
+
+        In raster mode, the cells' outlines instead: (edges (e, 2, 2), ptr by robot), world units.
+        """
         tris = self._cell_cache.get(k)
         if tris is None:
-            tris = cell_triangles(
-                self.cells_fn, self.recording.env, self.positions[k], self.radii, self.tolerance
-            )
+            env, x = self.recording.env, self.positions[k]
+            if self.raster:
+                tris = region_outlines([c.region for c in self.cells_fn(env, x, self.radii)], self.tolerance)
+            elif self.alive is not None:
+                tris = live_cell_triangles(self.cells_fn, env, x, self.radii, self.alive[k], self.tolerance)
+            else:
+                tris = cell_triangles(self.cells_fn, env, x, self.radii, self.tolerance)
             self.add_cells(k, tris)
         return tris
 
@@ -538,6 +510,8 @@ class FrameRenderer:
         dropped = 0
         xy = self.positions[k]
         for i, mid, rot, offset in self._rings:
+            if self.alive is not None and not self.alive[k, i]:
+                continue
             if g >= cap:
                 dropped += 1
                 continue
@@ -590,29 +564,57 @@ class FrameRenderer:
         scn.ngeom = g
         self.dropped_geoms += dropped
 
+    def _draw_failed(self, scn, k: int) -> None:
+        """Overlay: a grey cross on every failed robot (:mod:`sim.viz.marks`)."""
+        pts = self.positions[k, failed(self.alive, k)]
+        arm = 2.0 * self.style.robot_px * self.pixel
+        self.dropped_geoms += draw_crosses(
+            self._mj, scn, self._consts[2], pts, arm, 2 * self._line_w, 4 * self._z, self.light_gain
+        )
+
     def prepare(self, k: int):
         """Geometry for recording index ``k`` that does not need GL (the cell triangles)."""
         return self.cell_triangles(k) if self.style.cells else None
 
     def render(self, k: int, prepared=None) -> np.ndarray:
-        """The frame at recording index ``k`` as an (H, W, 3) uint8 array.
+        """The frame at recording index ``k`` as an (H, W, 3) uint8 array: :meth:`scene`, then :meth:`decorate`.
 
         ``prepared`` is what :meth:`prepare` returns for ``k``, if it was computed ahead.
         """
+        return self.decorate(self.scene(k, prepared), k)
+
+    def decorate(self, img: np.ndarray, k: int) -> np.ndarray:
+        """``img`` with the pixel overlays of recording index ``k`` drawn into it (in place), the HUD last."""
+        k = k % len(self.positions)
+        for overlay in self.pixel_overlays:
+            overlay(img, k)
+        return img
+
+    def scene(self, k: int, prepared=None) -> np.ndarray:
+        """The frame at recording index ``k`` without the pixel overlays (a new array)."""
         mj = self._mj
         if not -len(self.positions) <= k < len(self.positions):
             raise IndexError(f"frame {k} out of range for a recording of {len(self.positions)} samples")
         k = k % len(self.positions)
+        self._frame_cells = prepared if prepared is not None else self.prepare(k)
+        if self.raster and not self.overlays:
+            # floor and walls do not move: the frame is the background with the overlays filled in
+            self.last_geoms = 0
+            return self._raster.paint(self._background.copy(), k, self._frame_cells)
         self.poser.set(self.data, self.positions[k])
+        if self.alive is not None:  # failed robots grey, waiting ones hidden
+            rgba = robot_rgba(self.overlay_colors, self.light_gain, self.alive, k)
+            for i in range(self.n):
+                self.model.geom_rgba[self.poser.geoms_of(i)] = rgba[i]
         mj.mj_forward(self.model, self.data)
         self.renderer.update_scene(self.data, camera=CAMERA_NAME, scene_option=self._option)
-        self._frame_cells = prepared if prepared is not None else self.prepare(k)
         scn = self.renderer.scene
         start = scn.ngeom
         for overlay in self.overlays:
             overlay(scn, k)
         self.last_geoms = scn.ngeom - start
-        return self.renderer.render()
+        img = self.renderer.render()
+        return self._raster.paint(img, k, self._frame_cells) if self.raster else img
 
     def close(self) -> None:
         """Release the GL context."""
@@ -638,6 +640,7 @@ def render_frame(
     model_xml: str | None = None,
     cells_fn: Callable | None = None,
     overlays: Sequence[Overlay] = (),
+    pixel_overlays: Sequence[PixelOverlay] = (),
 ) -> np.ndarray:
     """Render one frame (recording index ``index``) as an (H, W, 3) uint8 array.
 
@@ -651,6 +654,12 @@ def render_frame(
         image = render_frame(recording, 0, size=(640, 360))  # (360, 640, 3) uint8
     """
     with FrameRenderer(
-        recording, size=size, style=style, model_xml=model_xml, cells_fn=cells_fn, overlays=overlays
+        recording,
+        size=size,
+        style=style,
+        model_xml=model_xml,
+        cells_fn=cells_fn,
+        overlays=overlays,
+        pixel_overlays=pixel_overlays,
     ) as fr:
         return fr.render(index)

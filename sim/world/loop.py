@@ -5,8 +5,9 @@ One control step (:meth:`World.step`), every ``ctrl_dt`` seconds:
 1. read the joint positions x_i;
 2. sense: each robot's visibility polygon VP_i, analytic (``sim.geometry.visibility``)
    or rebuilt from K MuJoCo ray casts (``sensing="rays"``, ``sim.world.raycast``);
-3. build robot i's local view (``controllers.base.local_view``): its own VP
-   and the positions, radii and VPs of the robots in its communication disc;
+3. build robot i's local view (``controllers.base.local_views``, one grid search
+   for all the communication discs): its own VP and the positions, radii and VPs
+   of the robots in its communication disc;
 4. call the controller on each view, u_i = controller(view_i);
 5. write u_i as the ctrl of robot i's two velocity actuators, and as its joint
    velocity, so that the robot moves at u_i from the start of the period (a
@@ -15,11 +16,14 @@ One control step (:meth:`World.step`), every ``ctrl_dt`` seconds:
    planned: eq. (1) sampled, x ← x + ctrl_dt·u_i, is what the laws and their
    step checks assume);
 6. step the physics ``n_substeps = ctrl_dt / sim_dt`` times;
-   after each of them, point robots (``contact = "point"``, the default) that a
-   wall contact let pass ∂A by its penetration depth are put back on ∂A, at the
-   nearest point (:func:`hold_on_boundary`), their motion out of A stopped: the
-   walls are hard for x_i, as A is closed, and a robot is never more than one
-   physics step's travel past ∂A.
+   after each of them, every robot's move in that physics step is checked
+   against the walls along its whole length and clipped there
+   (:mod:`sim.world.walls`, the rule of the kinematic rollout): point robots
+   (``contact = "point"``, the default) that a wall contact let pass ∂A by its
+   penetration depth are put back on ∂A, at the nearest point
+   (:func:`hold_on_boundary`), and a move that would pass through a wall or a
+   pinch at any speed stops at the wall and slides along it; the motion out of
+   A is stopped.  The walls are hard for x_i, as A is closed.
 
 Nothing draws or sleeps.  The controller's velocity is exactly what the law
 gives; the walls keep the robots in A through contacts.  A point robot on ∂A
@@ -42,6 +46,7 @@ range-limited visibility power diagram; plus C_max and every MuJoCo warning
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -50,14 +55,16 @@ from pathlib import Path
 import numpy as np
 import shapely
 
-from controllers.base import effective_radii, local_view, view_reach
+from controllers.base import local_views, view_reach
+from controllers.events import FAIL, RobotEvent, Schedule
 from sim.errors import InvalidInput, InvalidParameter, InvalidRobots, WorldError
-from sim.geometry import Density, Environment, cells, coverage, max_coverage
-from sim.geometry.visibility import visibility
+from sim.geometry import Density, Environment, cells, coverage, effective_radii, max_coverage
+from sim.geometry.visibility import visibilities, visibility
 from sim.io import atomic_write_text
 from sim.world.mjcf import DEFAULT_OPTIONS, MJCFOptions, build, check_robots, resolved
 from sim.world.raycast import RaySensor
-from sim.world.recording import Recording
+from sim.world.recording import FiredEvent, Recording
+from sim.world.walls import WallGuard
 
 __all__ = [
     "HOLD_SLACK",
@@ -125,7 +132,7 @@ def _sweepable(env: Environment, point) -> bool:
     """Whether the visibility sweep resolves ``point`` (a point of A on, or next to, ∂A)."""
     try:
         visibility(env, point)
-    except InvalidInput:
+    except (InvalidInput, ZeroDivisionError):  # the sweep divides by zero one ulp from a pinch
         return False
     return True
 
@@ -255,6 +262,13 @@ class World:
         ``controller(view) -> u`` (2,), a pure function of one robot's
         :class:`controllers.base.LocalView`.
     config : WorldConfig
+    events : Schedule or sequence of RobotEvent
+        Failures and arrivals (:mod:`controllers.events`): a joining robot is
+        appended after the ``n`` given ones (its id is ``n + k`` for the k-th
+        join) and sits, out of play, at its join position until it joins.  A
+        robot out of play does not move, sense or broadcast, is in no local
+        view, and its disc is not in H; the others' views are built from the
+        robots in play only (so R_max is theirs).
 
     Raises
     ------
@@ -276,7 +290,14 @@ class World:
     """
 
     def __init__(
-        self, env: Environment, positions, radii, controller, *, config: WorldConfig = DEFAULT_CONFIG
+        self,
+        env: Environment,
+        positions,
+        radii,
+        controller,
+        *,
+        config: WorldConfig = DEFAULT_CONFIG,
+        events: Schedule | tuple[RobotEvent, ...] = (),
     ):
         import mujoco  # lazy: importing sim.world (scenario checks, sim.viz) must not load MuJoCo
 
@@ -285,9 +306,13 @@ class World:
         if not callable(controller):
             raise InvalidParameter(f"controller {controller!r} is not callable")
         options = dataclasses.replace(config.mjcf, timestep=config.sim_dt)
-        x, r = check_robots(env, positions, radii, options)
+        schedule = (
+            events if isinstance(events, Schedule) else Schedule(len(np.reshape(positions, (-1, 2))), events)
+        )
+        x, r = check_robots(env, *schedule.with_joins(positions, radii), options)
         if len(x) == 0:
             raise InvalidRobots("a world needs at least one robot")
+        self.schedule = schedule
         self.env = env
         self.radii = r
         self.controller = controller
@@ -296,7 +321,16 @@ class World:
         self.n = len(x)
         self.xml = build(env, x, r, options=options)
         self._body_radius = resolved(env, options, x).robot_radius
-        self.model = mujoco.MjModel.from_xml_string(self.xml)
+        self._guard = WallGuard(
+            env, options.contact, self._body_radius, functools.partial(hold_on_boundary, env)
+        )
+        try:
+            self.model = mujoco.MjModel.from_xml_string(self.xml)
+        except ValueError as e:  # MuJoCo's compiler: a multi-line "Error: ... Element ..." message
+            lines = [ln.strip() for ln in str(e).splitlines() if ln.strip()]
+            raise WorldError(
+                f"MuJoCo cannot compile the world of {env.name!r}: {'; '.join(lines[:2])}"
+            ) from None
         self.data = mujoco.MjData(self.model)
         m = self.model
         # element ids, looked up once
@@ -329,6 +363,8 @@ class World:
         mujoco.mj_forward(self.model, self.data)
         self.steps = 0
         self._first_warning = {}
+        self.alive = self.schedule.initial_alive()
+        self._fired: list[FiredEvent] = []
 
     @property
     def time(self) -> float:
@@ -364,34 +400,78 @@ class World:
 
     # -- one control step -----------------------------------------------------------------------------
 
-    def sense(self, positions=None) -> list:
-        """Every robot's visibility polygon, as the configured sensing gives it."""
+    def sense(self, positions=None, robots=None) -> list:
+        """The visibility polygons of ``robots`` (indices; ``None``: every robot), as the configured
+        sensing gives them."""
         x = self.positions if positions is None else positions
+        ids = range(self.n) if robots is None else robots
         if self._sensor is None:
-            return self._analytic_visibility(x)
+            return self._analytic_visibility(x, ids)
         import mujoco  # lazy: importing sim.world (scenario checks, sim.viz) must not load MuJoCo
 
         # site positions must follow the joints before the rays start from them
         mujoco.mj_kinematics(self.model, self.data)
         k = self.config.rays
-        return [self._sensor.visibility(self.data, i, k, float(self._phase[i])) for i in range(self.n)]
+        return [self._sensor.visibility(self.data, i, k, float(self._phase[i])) for i in ids]
 
-    def _analytic_visibility(self, x) -> list:
-        """Analytic VPs at x; a record and the next step see the same positions, so keep the last."""
+    def _analytic_visibility(self, x, ids=None) -> list:
+        """Analytic VPs at x of robots ``ids`` (default all); a record and the next step see the same
+        positions, so keep those of the last positions."""
         cached = self._vis_cache
-        if cached is not None and np.array_equal(cached[0], x):
-            return cached[1]
-        vis = [visibility(self.env, p) for p in x]
-        self._vis_cache = (np.array(x, copy=True), vis)
-        return vis
+        if cached is None or not np.array_equal(cached[0], x):
+            cached = self._vis_cache = (np.array(x, copy=True), {})
+        vis = cached[1]
+        want = range(len(x)) if ids is None else ids
+        missing = [i for i in want if i not in vis]
+        if missing:
+            # each robot's polygon need only be exact in its own sensing disc (range-limited in big maps)
+            r = effective_radii(self.env, self.radii[missing])
+            vis.update(zip(missing, visibilities(self.env, x[missing], r), strict=True))
+        return [vis[i] for i in want]
+
+    @property
+    def fired(self) -> tuple[FiredEvent, ...]:
+        """The robot events fired since the last :meth:`reset`, in order."""
+        return tuple(self._fired)
+
+    @property
+    def in_play(self) -> np.ndarray | None:
+        """Indices of the robots in play, or ``None`` when every robot is (no event has changed that)."""
+        return None if self.alive.all() else np.flatnonzero(self.alive)
+
+    def fire_due(self) -> None:
+        """Fire the scheduled events due at the current control step (see :mod:`controllers.events`),
+        noting H just before and just after each; a failed robot stops at once."""
+        due = self.schedule.due(self.steps, self.config.ctrl_dt, len(self._fired))
+        for k in due:
+            e = self.schedule.events[k]
+            x = self.positions
+            before = self._coverage_in_play(x)
+            self.alive[e.robot] = e.kind != FAIL
+            if e.kind == FAIL:
+                self.data.qvel[self._vadr[e.robot]] = 0.0
+                self.data.ctrl[self._act[e.robot]] = 0.0
+            after = self._coverage_in_play(x)
+            self._fired.append(FiredEvent(e.time, e.robot, e.kind, self.time, before, after))
+
+    def _coverage_in_play(self, x) -> float:
+        live = np.flatnonzero(self.alive)
+        if not len(live):
+            return 0.0
+        vis = self._analytic_visibility(x, live)
+        return float(coverage(self.env, x[live], self.radii[live], self.config.density, vis))
 
     def _check_inside(self, x):
-        for i, p in enumerate(x):
-            if not np.isfinite(p).all() or not self.env.contains(p):
-                raise WorldError(
-                    f"robot {i} left the environment {self.env.name!r} at t = {self.time:.6g} s: "
-                    f"position {p.tolist()} (the walls did not hold it; lower the speed or kv)"
-                )
+        # one vectorised test for all robots: the loop runs every control step
+        ok = np.isfinite(x).all(axis=1)
+        ok[ok] = shapely.intersects_xy(self.env.polygon, x[ok, 0], x[ok, 1])
+        bad = np.flatnonzero(~ok)
+        if len(bad):
+            i = int(bad[0])
+            raise WorldError(
+                f"robot {i} left the environment {self.env.name!r} at t = {self.time:.6g} s: "
+                f"position {x[i].tolist()} (the walls did not hold it; lower the speed or kv)"
+            )
 
     def step(self) -> np.ndarray:
         """One control step (read, sense, views, control, write ctrl, n_substeps physics steps).
@@ -401,45 +481,35 @@ class World:
         import mujoco  # lazy: importing sim.world (scenario checks, sim.viz) must not load MuJoCo
 
         t0 = time.perf_counter()
+        self.fire_due()
         x = self.positions
         self._check_inside(x)
-        vis = self.sense(x)
+        live = self.in_play
+        vis = self.sense(x, live)
         t1 = time.perf_counter()
-        u = np.empty((self.n, 2))
-        density = self.config.density
-        for i in range(self.n):
-            view = local_view(
-                self.env,
-                x,
-                self.radii,
-                i,
-                density,
-                vis,
-                self.config.ctrl_dt,
-                self.steps,
-                self._reach,
-                self._body,
-            )
-            ui = np.asarray(self.controller(view), dtype=float)
-            if ui.shape != (2,) or not np.isfinite(ui).all():
-                raise WorldError(
-                    f"robot {i}: controller {self.controller!r} returned {ui.tolist()!r} at "
-                    f"t = {self.time:.6g} s, not a finite velocity (u_x, u_y)"
-                )
-            u[i] = ui
+        u = self._controls(x, vis, live)
         t2 = time.perf_counter()
         self.data.ctrl[self._act] = u
         self.data.qvel[self._vadr] = u  # the robot moves at u from the start of the period (step 5)
         before = [w.number for w in self.data.warning]
-        hold = self.options.contact == "point"
         for _ in range(self.config.n_substeps):
+            start = self.positions
             mujoco.mj_step(self.model, self.data)
-            if hold:
-                self._hold_point_robots()
+            self._hold_walls(start)
         t3 = time.perf_counter()
         for k, w in enumerate(self.data.warning):
             if w.number > before[k]:
                 self._first_warning.setdefault(mujoco.mjtWarning(k).name, self.time)
+        bad = int(mujoco.mjtWarning.mjWARN_BADQACC)
+        if self.data.warning[bad].number > before[bad]:
+            # MuJoCo resets the state (time included) when an acceleration passes 1e10: going on would
+            # record a restarted run as if it went on
+            raise WorldError(
+                f"MuJoCo reset the simulation of {self.env.name!r} in the control step from "
+                f"t = {self.steps * self.config.ctrl_dt:.6g} s: an acceleration passed its limit 1e10 "
+                f"(kv · speed / mass = {self.options.kv:.3g} · {float(np.abs(u).max()):.3g} / "
+                f"{self.options.robot_mass:.3g}); lower the speed or kv"
+            )
         self.steps += 1
         tm = self.timing
         tm.sense += t1 - t0
@@ -449,27 +519,48 @@ class World:
         tm.per_step.append((t1 - t0, t2 - t1, t3 - t2))
         return self.positions
 
-    def _hold_point_robots(self) -> None:
-        """Put every robot that a contact let pass ∂A back on ∂A (see :func:`hold_on_boundary`).
+    def _controls(self, x, vis, live) -> np.ndarray:
+        """u_i of every robot: the law on the views of the robots in play (``live``; ``None``: all), 0 for
+        the rest.  A view holds the robots' own ids (``index``, ``neighbour_ids``)."""
+        # a shared clock (turn-taking), the law's wider reach and the body clearance (controllers.base)
+        extra = (self.config.ctrl_dt, self.steps, self._reach, self._body)
+        if live is None:
+            u, ids = np.empty((self.n, 2)), range(self.n)
+            views = local_views(self.env, x, self.radii, self.config.density, vis, *extra)
+        else:
+            u, ids = np.zeros((self.n, 2)), live
+            some = len(live) > 0
+            views = (
+                local_views(self.env, x[live], self.radii[live], self.config.density, vis, *extra)
+                if some
+                else []
+            )
+            views = [
+                dataclasses.replace(
+                    v, index=int(i), neighbour_ids=tuple(int(live[j]) for j in v.neighbour_ids)
+                )
+                for i, v in zip(live, views, strict=True)
+            ]
+        for i, view in zip(ids, views, strict=True):
+            ui = np.asarray(self.controller(view), dtype=float)
+            if ui.shape != (2,) or not np.isfinite(ui).all():
+                raise WorldError(
+                    f"robot {i}: controller {self.controller!r} returned {ui.tolist()!r} at "
+                    f"t = {self.time:.6g} s, not a finite velocity (u_x, u_y)"
+                )
+            u[i] = ui
+        return u
 
-        A robot farther out than the walls reach (margin + thickness) broke through them; it is left
-        where it is, for the next step's check to report.
+    def _hold_walls(self, start: np.ndarray) -> None:
+        """Clip every robot's last physics step at the walls (:class:`sim.world.walls.WallGuard`).
+
+        A robot held on a wall keeps its velocity along it and loses the part out of it, as a hard
+        wall would.
         """
-        x = self.positions
-        outside = ~shapely.intersects_xy(self.env.polygon, x[:, 0], x[:, 1])  # one call for all robots
-        if not outside.any():
-            return
-        res = resolved(self.env, self.options)
-        reach = res.margin + res.thickness
-        for i in np.flatnonzero(outside):
-            p = x[i]
-            if np.isfinite(p).all() and self.env.boundary_distance(p) <= reach:
-                q = hold_on_boundary(self.env, p)
-                self.data.qpos[self._qadr[i]] = q
-                # and, as a hard wall would, stop its motion out of A (the tangential part is kept)
-                out = (p - q) / math.hypot(*(p - q))
-                v = self.data.qvel[self._vadr[i]]
-                self.data.qvel[self._vadr[i]] = v - max(0.0, float(v @ out)) * out
+        for i, q, out in self._guard.clip(start, self.positions):
+            self.data.qpos[self._qadr[i]] = q
+            v = self.data.qvel[self._vadr[i]]
+            self.data.qvel[self._vadr[i]] = v - max(0.0, float(v @ out)) * out
 
     @property
     def body_radius(self) -> float:
@@ -480,10 +571,26 @@ class World:
 
     def _record(self, x):
         # scored with the true, analytic visibility whatever the robots sense
+        live = self.in_play
+        if live is not None:
+            return self._record_in_play(x, live)
         vis = self._analytic_visibility(x)
         h = coverage(self.env, x, self.radii, self.config.density, vis)
         cs = cells(self.env, x, self.radii, vis)
         return h, np.array([c.area for c in cs]), tuple(tuple(int(j) for j in c.neighbours) for c in cs)
+
+    def _record_in_play(self, x, live):
+        """H, |W_i| and D_i^r of the robots in play ``live``; a robot out of play has no cell (area 0)."""
+        areas = np.zeros(self.n)
+        nbs = [()] * self.n
+        if not len(live):
+            return 0.0, areas, tuple(nbs)
+        vis = self._analytic_visibility(x, live)
+        h = coverage(self.env, x[live], self.radii[live], self.config.density, vis)
+        for i, c in zip(live, cells(self.env, x[live], self.radii[live], vis), strict=True):
+            areas[i] = c.area
+            nbs[i] = tuple(int(live[j]) for j in c.neighbours)
+        return h, areas, tuple(nbs)
 
     def run(self, duration: float, progress=None, stop=None) -> Recording:
         """Run for ``duration`` simulated seconds from the current state; return the recording.
@@ -497,9 +604,12 @@ class World:
             raise InvalidParameter(f"duration must be a non-negative number of seconds, got {duration!r}")
         total = round(duration / self.config.ctrl_dt)
         start = time.perf_counter()
-        times, pos, cov, areas, nbs = [], [], [], [], []
+        times, pos, cov, areas, nbs, alive = [], [], [], [], [], []
+        first_event = len(self._fired)
 
         def record():
+            self.fire_due()
+            alive.append(self.alive.copy())
             x = self.positions
             self._check_inside(x)
             h, a, nb = self._record(x)
@@ -519,7 +629,10 @@ class World:
                 progress(s, total)
             if done:
                 break
+        events = self.schedule.events
         return Recording(
+            alive=np.array(alive).reshape(-1, self.n) if events else None,
+            events=tuple(self._fired[first_event:]),
             env=self.env,
             radii=self.radii.copy(),
             times=np.array(times),
@@ -527,7 +640,7 @@ class World:
             coverage=np.array(cov),
             cell_areas=np.array(areas).reshape(-1, self.n),
             neighbours=tuple(nbs),
-            max_coverage=float(max_coverage(self.env, self.radii)),
+            max_coverage=float(max_coverage(self.env, self.radii[self.alive])),
             warnings=self.warnings,
             controller=repr(self.controller),
             wall_seconds=time.perf_counter() - start,
