@@ -41,6 +41,7 @@ __all__ = [
     "project_at_boundary",
     "require_map",
     "validate_robots",
+    "view_reach",
 ]
 
 
@@ -58,7 +59,8 @@ class LocalView:
     visibility : Visibility
         Its own visibility polygon VP_i with frontiers (what its camera sees).
     neighbour_ids : tuple of int
-        Robots j ≠ i with ‖x_j − x_i‖ ≤ r_i + R_max (the set B_c^i of eq. 12).
+        Robots j ≠ i with ‖x_j − x_i‖ ≤ r_i + R_max (the set B_c^i of eq. 12), or
+        ≤ r_i + R_max + ``reach`` when the view reaches farther.
     neighbour_positions : ndarray, shape (k, 2)
     neighbour_radii : ndarray, shape (k,)
     neighbour_visibility : tuple of Visibility
@@ -81,6 +83,19 @@ class LocalView:
         needs it, such as the line search of
         :class:`controllers.visibility_power.VisibilityPowerController`, then
         refuses the view).
+    clock : int or None
+        The number of control periods elapsed, a clock the robots share (the
+        turn-taking of the line search draws its priorities from it); ``None``
+        when the caller did not say.
+    reach : float
+        How far beyond eq. (12) the view reaches: ``neighbour_ids`` are the robots
+        j with ‖x_j − x_i‖ ≤ r_i + R_max + reach.  Eq. (12) alone is ``reach = 0``;
+        a law that lets robots move in the same period needs the robots that can
+        meet C_i within one step of each (see :func:`view_reach`).
+    clearance : float
+        The radius of the robot's body: how close its centre can come to ∂A (0 for a
+        point robot, as in the paper).  A law that plans exact steps keeps its centre
+        this far from the walls, where contact would move it off the plan.
 
     Whether x_i lies on ∂A, and the tangent there (eqs. 30-31), is read from
     the robot's own visibility polygon: a robot on ∂A is a vertex of VP_i,
@@ -100,6 +115,9 @@ class LocalView:
     area: float
     density: Density | None = None
     period: float | None = None
+    clock: int | None = None
+    reach: float = 0.0
+    clearance: float = 0.0
 
 
 class Controller(Protocol):
@@ -130,10 +148,16 @@ def local_view(
     density: Density | None = None,
     visibilities: Sequence[Visibility] | None = None,
     period: float | None = None,
+    clock: int | None = None,
+    reach: float = 0.0,
+    clearance: float = 0.0,
 ) -> LocalView:
     """Robot i's local view, built from the global state by the world (never by a controller).
 
-    ``period`` is the control period over which the world holds u_i (``None``: not given).
+    ``period`` is the control period over which the world holds u_i (``None``: not given),
+    ``clock`` the number of periods elapsed, ``reach`` how far beyond r_i + R_max
+    (eq. 12) the robot hears its neighbours (:func:`view_reach`), and ``clearance`` the
+    radius of its body.
 
     Examples
     --------
@@ -145,9 +169,15 @@ def local_view(
     x = np.asarray(positions, dtype=float)
     r = effective_radii(env, radii)
     d = np.hypot(*(x - x[i]).T)
-    mask = d <= r[i] + float(r.max())
+    extra = (
+        _check_period(period),
+        _check_clock(clock),
+        _check_reach(reach),
+        _check_reach(clearance, "clearance"),
+    )
+    mask = d <= r[i] + float(r.max()) + extra[2]
     mask[i] = False
-    return _view(env, x, r, i, np.flatnonzero(mask), density, visibilities, _check_period(period))
+    return _view(env, x, r, i, np.flatnonzero(mask), density, visibilities, *extra)
 
 
 def _check_period(period) -> float | None:
@@ -162,7 +192,23 @@ def _check_period(period) -> float | None:
     return float(period)
 
 
-def _view(env, x, r, i, nb, density, visibilities, period=None, radii=None) -> LocalView:
+def _check_clock(clock) -> int | None:
+    if clock is None:
+        return None
+    if isinstance(clock, bool) or not isinstance(clock, numbers.Integral) or clock < 0:
+        raise InvalidParameter("local view", "clock", f"must be a whole number >= 0 or None, got {clock!r}")
+    return int(clock)
+
+
+def _check_reach(reach, key: str = "reach") -> float:
+    if isinstance(reach, bool) or not isinstance(reach, numbers.Real) or not (0 <= reach < math.inf):
+        raise InvalidParameter("local view", key, f"must be a finite length >= 0, got {reach!r}")
+    return float(reach)
+
+
+def _view(
+    env, x, r, i, nb, density, visibilities, period=None, clock=None, reach=0.0, clearance=0.0, radii=None
+) -> LocalView:
     """Robot i's view with the neighbours ``nb`` (ascending indices of B_c^i); ``radii`` = (R_max, R_∞)."""
     r_max, r_inf = (float(r.max()), unlimited_radius(env)) if radii is None else radii
 
@@ -184,23 +230,52 @@ def _view(env, x, r, i, nb, density, visibilities, period=None, radii=None) -> L
         area=env.area,
         density=density,
         period=period,
+        clock=clock,
+        reach=reach,
+        clearance=clearance,
     )
 
 
-def local_views(env, positions, radii, density=None, visibilities=None, period=None) -> list[LocalView]:
-    """All n local views, sharing one visibility computation per robot (``period`` as in :func:`local_view`).
+def local_views(
+    env, positions, radii, density=None, visibilities=None, period=None, clock=None, reach=0.0, clearance=0.0
+) -> list[LocalView]:
+    """All n local views, sharing one visibility computation per robot (the rest as in :func:`local_view`).
 
-    The communication discs B_c^i come from one grid search over the robots
-    (:func:`sim.geometry.neighbours.communication_lists`), not from all pairs.
+    The communication discs B_c^i (widened by ``reach``) come from one grid search over the
+    robots (:func:`sim.geometry.neighbours.communication_lists`), not from all pairs.
     """
-    period = _check_period(period)
+    extra = (
+        _check_period(period),
+        _check_clock(clock),
+        _check_reach(reach),
+        _check_reach(clearance, "clearance"),
+    )
     x, r = validate_robots(env, positions, radii)
     r = effective_radii(env, r)
     density = as_density(env, density)
     vis = visibilities if visibilities is not None else [visibility(env, p) for p in x]
     radii = (float(r.max()), unlimited_radius(env))
-    ptr, idx = communication_lists(x, r, radii[0])
-    return [_view(env, x, r, i, idx[ptr[i] : ptr[i + 1]], density, vis, period, radii) for i in range(len(x))]
+    ptr, idx = communication_lists(x, r, radii[0] + extra[2])
+    return [
+        _view(env, x, r, i, idx[ptr[i] : ptr[i + 1]], density, vis, *extra, radii=radii)
+        for i in range(len(x))
+    ]
+
+
+def view_reach(controller, period: float, r_max: float) -> float:
+    """How far beyond eq. (12) ``controller`` needs each robot to hear (0 for a law that does not say).
+
+    A law that lets neighbours move in the same control period states it by a method
+    ``communication_reach(period, r_max)`` (``r_max``: R_max, the largest effective
+    radius); the world and the rollout build the views with it.
+
+    Examples
+    --------
+    >>> view_reach(lambda view: np.zeros(2), 0.05, 1.0)
+    0.0
+    """
+    need = getattr(controller, "communication_reach", None)
+    return 0.0 if need is None else _check_reach(need(period, r_max))
 
 
 def covered_area_gradient(view: LocalView, dH) -> np.ndarray:

@@ -7,13 +7,14 @@ tested without physics.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import numba
 import numpy as np
 
-from controllers.base import local_views, validate_robots
+from controllers.base import effective_radii, local_views, validate_robots, view_reach
 from controllers.events import FAIL, RobotEvent, Schedule
 from sim.errors import InvalidParameter
 from sim.geometry.environment import Environment
@@ -222,8 +223,9 @@ def rollout(
     vis = [visibility(env, p) for p in x]
     xs = [x.copy()]
     hs = [coverage(env, x, r, density, vis)]
-    for _ in range(steps):
-        views = local_views(env, x, r, density, visibilities=vis, period=dt)
+    reach = view_reach(controller, dt, float(effective_radii(env, r).max()))
+    for k in range(steps):
+        views = local_views(env, x, r, density, visibilities=vis, period=dt, clock=k, reach=reach)
         u = np.array([controller(v) for v in views]).reshape(-1, 2)
         step = dt * u
         x = np.array([clip_step(env, xi, si) for xi, si in zip(x, step, strict=True)])
@@ -258,9 +260,17 @@ def _rollout_events(env, x, r, controller, steps, dt, density, schedule: Schedul
         fire(s, x, vis)
         live = np.flatnonzero(alive)
         if len(live):
+            reach = view_reach(controller, dt, float(effective_radii(env, r[live]).max()))
             views = local_views(
-                env, x[live], r[live], density, visibilities=[vis[i] for i in live], period=dt
+                env, x[live], r[live], density, [vis[i] for i in live], period=dt, clock=s, reach=reach
             )
+            # the views name robots by their own ids, as the world's do
+            views = [
+                dataclasses.replace(
+                    v, index=int(i), neighbour_ids=tuple(int(live[j]) for j in v.neighbour_ids)
+                )
+                for i, v in zip(live, views, strict=True)
+            ]
             x = x.copy()
             for i, v in zip(live, views, strict=True):
                 u = np.asarray(controller(v), dtype=float).reshape(2)

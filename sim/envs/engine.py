@@ -36,7 +36,7 @@ import time
 
 import numpy as np
 
-from controllers.base import local_views
+from controllers.base import effective_radii, local_views, view_reach
 from sim.envs.observation import SPEED_FRACTION, Layout, encode
 from sim.errors import InvalidInput, InvalidParameter, WorldError
 from sim.experiments import Scenario, build_world, load_scenario
@@ -132,6 +132,8 @@ class CoverageEngine:
         self.n = scenario.schedule.n_total
         self.start = start
         self.held = HeldVelocity(self.n)
+        self.law = scenario.controller.make(scenario.env)
+        """The scenario's own law (the views are built for it; the world runs the agents' velocities)."""
         self.world = self._build(scenario)
         run = scenario.run
         self.layout = Layout.of(
@@ -239,6 +241,11 @@ class CoverageEngine:
         (from the robots in play, with their own ids); ``None`` for a robot out of play."""
         if self._views is None:
             w = self.world
+            # the scenario's law, as World.step serves it: the shared clock, the reach it asks for
+            # and, when the robots' bodies collide, their radius as the clearance from the walls
+            period = w.config.ctrl_dt
+            reach = view_reach(self.law, period, float(effective_radii(self.env, w.radii).max()))
+            clearance = w.body_radius if w.options.contact == "body" else 0.0
             live = np.flatnonzero(self.active)
             self._views = [None] * self.n
             if len(live):
@@ -248,7 +255,10 @@ class CoverageEngine:
                     w.radii[live],
                     w.config.density,
                     self._sensed,
-                    period=w.config.ctrl_dt,
+                    period,
+                    w.steps,
+                    reach,
+                    clearance,
                 )
                 for i, v in zip(live, views, strict=True):
                     nb = tuple(int(live[j]) for j in v.neighbour_ids)

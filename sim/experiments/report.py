@@ -202,6 +202,22 @@ def _extras(name: str, summary: dict) -> list[str]:
             for r in summary["rows"]
         ]
         lines.append("")
+    if "extension_rows" in summary:
+        lines += [
+            'Each run stops once the swarm is still (`run.until = "converged"`) or at its cap; `escape` lets '
+            "a robot that contributes nothing move until it does (`controllers.local_check`).",
+            "",
+            "| study | start | escape | H/C_max | still at (s) | t (s) | idle at start | idle at end | "
+            "largest fall |",
+            "|---|---|---|---|---|---|---|---|---|",
+        ]
+        for r in summary["extension_rows"]:
+            still = "-" if r["converged_at"] is None else f"{r['converged_at']:.1f}"
+            lines.append(
+                f"| {r['study']} | {r['start']} | {r['escape']} | {percent(r['ratio'])} | {still} | "
+                f"{r['simulated_seconds']:.1f} | {r['idle_start']} | {r['idle_end']} | {r['largest_drop']:.1e} |"
+            )
+        lines.append("")
     if "failures" in summary:
         f = summary["failures"]
         lines += [

@@ -9,7 +9,12 @@ One control step (:meth:`World.step`), every ``ctrl_dt`` seconds:
    for all the communication discs): its own VP and the positions, radii and VPs
    of the robots in its communication disc;
 4. call the controller on each view, u_i = controller(view_i);
-5. write u_i as the ctrl of robot i's two velocity actuators;
+5. write u_i as the ctrl of robot i's two velocity actuators, and as its joint
+   velocity, so that the robot moves at u_i from the start of the period (a
+   velocity actuator alone would spend the first physics step at the old
+   velocity, moving the robot by sim_dt·(u_prev − u_i) off the step the law
+   planned: eq. (1) sampled, x ← x + ctrl_dt·u_i, is what the laws and their
+   step checks assume);
 6. step the physics ``n_substeps = ctrl_dt / sim_dt`` times;
    after each of them, every robot's move in that physics step is checked
    against the walls along its whole length and clipped there
@@ -50,7 +55,7 @@ from pathlib import Path
 import numpy as np
 import shapely
 
-from controllers.base import local_views
+from controllers.base import local_views, view_reach
 from controllers.events import FAIL, RobotEvent, Schedule
 from sim.errors import InvalidInput, InvalidParameter, InvalidRobots, WorldError
 from sim.geometry import Density, Environment, cells, coverage, effective_radii, max_coverage
@@ -340,6 +345,10 @@ class World:
         rng = np.random.default_rng(config.seed)
         self._phase = rng.uniform(0.0, 2.0 * math.pi / config.rays, size=self.n)
         self._vis_cache = None  # (positions, analytic VPs) of the last analytic sensing
+        # how far beyond eq. (12) the robots hear, as the law asks
+        self._reach = view_reach(controller, config.ctrl_dt, float(effective_radii(env, r).max()))
+        # how close a robot's centre comes to a wall: its body radius if the body collides, else 0
+        self._body = self._body_radius if options.contact == "body" else 0.0
         self.timing = StepTiming()
         self._first_warning: dict = {}
         self.reset()
@@ -481,6 +490,7 @@ class World:
         u = self._controls(x, vis, live)
         t2 = time.perf_counter()
         self.data.ctrl[self._act] = u
+        self.data.qvel[self._vadr] = u  # the robot moves at u from the start of the period (step 5)
         before = [w.number for w in self.data.warning]
         for _ in range(self.config.n_substeps):
             start = self.positions
@@ -512,15 +522,16 @@ class World:
     def _controls(self, x, vis, live) -> np.ndarray:
         """u_i of every robot: the law on the views of the robots in play (``live``; ``None``: all), 0 for
         the rest.  A view holds the robots' own ids (``index``, ``neighbour_ids``)."""
-        period = self.config.ctrl_dt
+        # a shared clock (turn-taking), the law's wider reach and the body clearance (controllers.base)
+        extra = (self.config.ctrl_dt, self.steps, self._reach, self._body)
         if live is None:
             u, ids = np.empty((self.n, 2)), range(self.n)
-            views = local_views(self.env, x, self.radii, self.config.density, vis, period=period)
+            views = local_views(self.env, x, self.radii, self.config.density, vis, *extra)
         else:
             u, ids = np.zeros((self.n, 2)), live
             some = len(live) > 0
             views = (
-                local_views(self.env, x[live], self.radii[live], self.config.density, vis, period)
+                local_views(self.env, x[live], self.radii[live], self.config.density, vis, *extra)
                 if some
                 else []
             )
@@ -581,11 +592,13 @@ class World:
             nbs[i] = tuple(int(live[j]) for j in c.neighbours)
         return h, areas, tuple(nbs)
 
-    def run(self, duration: float, progress=None) -> Recording:
+    def run(self, duration: float, progress=None, stop=None) -> Recording:
         """Run for ``duration`` simulated seconds from the current state; return the recording.
 
         ``duration`` is rounded to a whole number of control steps.  ``progress``,
         if given, is called as ``progress(step, total)`` after every control step.
+        ``stop``, if given, is called as ``stop(world)`` after every control step; when
+        it returns true the run records that state and ends early.
         """
         if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration >= 0):
             raise InvalidParameter(f"duration must be a non-negative number of seconds, got {duration!r}")
@@ -609,10 +622,13 @@ class World:
         record()
         for s in range(1, total + 1):
             self.step()
-            if s % self.config.record_every == 0 or s == total:
+            done = stop is not None and bool(stop(self))
+            if s % self.config.record_every == 0 or s == total or done:
                 record()
             if progress is not None:
                 progress(s, total)
+            if done:
+                break
         events = self.schedule.events
         return Recording(
             alive=np.array(alive).reshape(-1, self.n) if events else None,

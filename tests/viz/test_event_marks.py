@@ -49,10 +49,11 @@ def test_the_video_greys_a_failed_robot_and_hides_one_that_has_not_joined():
         col, row = np.rint(fr.world_to_pixel(rec.positions[-1, 1])).astype(int)
         c0, r0 = np.rint(fr.world_to_pixel(rec.positions[0, 1])).astype(int)
         jc, jr = np.rint(fr.world_to_pixel((1.6, 0.5))).astype(int)
-    # the failed robot's centre is grey (the sphere's highlight brightens it: 131 measured for 115),
-    # where it was in its colour before it failed
+    # the failed robot's centre is grey, where it was in its colour before it failed; the sphere's
+    # highlight only brightens it, by how much depends on where the robot stopped (131 and 143
+    # measured for 115), so the bound is one way and generous
     px = last[row, col].astype(int)
-    assert px[0] == px[1] == px[2] and abs(px[0] - FAILED_RGB[0]) <= 24
+    assert px[0] == px[1] == px[2] and FAILED_RGB[0] - 4 <= px[0] <= FAILED_RGB[0] + 60
     assert len(set(first[r0, c0].tolist())) > 1
     # before it joins, nothing is drawn where robot 3 will appear: the floor (as far from the join)
     assert np.array_equal(first[jr, jc], first[jr, jc + 40]) and not np.array_equal(

@@ -26,7 +26,10 @@ here and written out in full by :func:`sim.experiments.scenario.to_toml`::
     # [controller.params]                 # further kind-specific parameters for controllers.make
 
     [run]                                 # defaults and bounds: sim.world.WorldConfig's
-    duration = 20.0                       # simulated seconds (required)
+    duration = 20.0                       # simulated seconds (required; with until = "converged": the cap)
+    until = "duration"                    # or "converged": stop once every robot has been still
+    converged_speed = 1e-3                # ... moving slower than this many of its radii per second
+    converged_hold = 10.0                 # ... for this many seconds (see sim.experiments.run.Convergence)
     sim_dt = 0.005                        # physics timestep (s)
     ctrl_dt = 0.05                        # control period (s), an integer multiple of sim_dt
     seed = 0                              # seeds every random choice of the run
@@ -82,6 +85,7 @@ __all__ = [
     "AUTO",
     "DENSITY_KINDS",
     "MAX_FPS",
+    "RUN_UNTIL",
     "SHARED_LAW_PARAMETERS",
     "VIDEO_SIDES",
     "ControllerSpec",
@@ -100,6 +104,9 @@ __all__ = [
 
 DENSITY_KINDS = ("uniform", "gaussian-mixture")
 """The densities φ a scenario can name."""
+
+RUN_UNTIL = ("duration", "converged")
+"""When a run ends: after ``run.duration``, or once the swarm has converged (Theorem 2), at most then."""
 
 SHARED_LAW_PARAMETERS = ("gain", "max_speed")
 """The parameters every control law takes; a scenario writes them in ``[controller]`` itself."""
@@ -253,6 +260,23 @@ class RunSpec:
         default=WorldConfig.sensing,
     )
     rays: int = key('Rays per robot and control step when sensing = "rays" (K).', default=WorldConfig.rays)
+    until: str = key(
+        'When the run ends: "duration" (after run.duration), or "converged": once every robot has moved '
+        "slower than converged_speed of its radius per second for converged_hold seconds (Theorem 2: "
+        "u_i -> 0), run.duration being the cap. The metrics record when that was reached (converged_at).",
+        default="duration",
+    )
+    converged_speed: float = key(
+        "The convergence speed threshold, in robot radii per second (min(r_i, diam A) for an unlimited "
+        "sensor): scale-free, the same at every map scale.",
+        "radii/s",
+        default=1e-3,
+    )
+    converged_hold: float = key(
+        "How long every robot must stay below converged_speed, at least one control period.",
+        "s",
+        default=10.0,
+    )
 
 
 @dataclass(frozen=True)
