@@ -15,7 +15,7 @@ environments go to ``OUT/trials``.
 
 Modes.  ``full``: the bundled run settings, 10 trials per claim.  ``quick``
 (what CI runs): the same pipeline with 3 trials and coarser runs (every run at
-ctrl_dt = 0.1 s, at most 20 s simulated, 25 s for studies 4 and 5, studies
+ctrl_dt = 0.1 s, at most 20 s simulated, 60 s for studies 4 and 5, studies
 recorded every second control step) and Fig. 19 at 5 of its 21 values of k;
 its numbers are those of shorter runs and can differ from the full mode's.
 Trials run Fig. 19 at those 5 values of k in both modes.
@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from sim.experiments.claims import BY_CONSTRUCTION, CHECK, Context, Loaded, robustness
+from sim.experiments.extension import extension_study
 from sim.experiments.failures import failure_study
 from sim.experiments.report import write_report
 from sim.experiments.studies import QUICK, Mode, Redrawn, Study, hall_studies, study4, study5
@@ -54,6 +55,7 @@ STUDIES: tuple[Study, ...] = (
     study5(),
     fig19(),
     table1(),
+    extension_study(),
     failure_study(),
 )
 """Every study the reproduction runs, in report order; a new study is appended here."""
@@ -311,7 +313,7 @@ def reproduce(
     Examples
     --------
     >>> [s.name for s in STUDIES]
-    ['study1', 'study2', 'study3', 'study4', 'study5', 'fig19', 'table1', 'failures']
+    ['study1', 'study2', 'study3', 'study4', 'study5', 'fig19', 'table1', 'extension', 'failures']
     >>> MODES["quick"].trials, MODES["full"].trials
     (3, 10)
     """

@@ -33,6 +33,7 @@ import numpy as np
 from controllers.rollout import rollout
 from sim.errors import InvalidInput, RunFailure, ScenarioError, UsageError
 from sim.experiments.scenario import Scenario, parse_scenario, to_toml
+from sim.experiments.stopping import Convergence, stop_rule
 from sim.geometry import cells, max_coverage, unlimited_radius
 from sim.io import Progress, atomic_write_text, graceful_stop, held_signals, stop_requested, write_json
 from sim.world import FiredEvent, Recording, World, WorldConfig, control_steps
@@ -141,7 +142,10 @@ def headless_recording(scenario: Scenario, engine: str = "world", record_every: 
     """
     if engine == "world":
         world = build_world(scenario, record_every=record_every)
-        return world.run(scenario.run.duration, stop=stop_requested)
+        until = (
+            Convergence.of(scenario).hook(world, record_every) if scenario.run.until == "converged" else None
+        )
+        return world.run(scenario.run.duration, stop=stop_rule(until))
     if engine != "kinematic":
         raise ScenarioError(f"{scenario.origin}: engine must be one of {ENGINES}, got {engine!r}")
     env, run = scenario.env, scenario.run
@@ -163,6 +167,11 @@ def headless_recording(scenario: Scenario, engine: str = "world", record_every: 
     )
     _, r = schedule.with_joins(x0, r)
     keep = sorted(set(range(0, steps + 1, record_every)) | {steps})
+    if run.until == "converged":
+        # the world stops at the record where the swarm has been still for hold seconds
+        watch = Convergence.of(scenario)
+        end = next((k for k in keep if watch.update(k * run.ctrl_dt, ro.positions[k])), steps)
+        keep = [k for k in keep if k <= end]
     areas, nbs = [], []
     for k in keep:
         live = np.arange(len(r)) if ro.alive is None else np.flatnonzero(ro.alive[k])
@@ -206,8 +215,12 @@ def simulate(
     chunks: int = 8,
     min_chunk_steps: int = 20,
     max_chunk_steps: int = 200,
+    stop=None,
 ):
     """Run ``world`` for ``duration`` seconds in chunks; return ``(recording, interrupted)``.
+
+    ``stop`` is an early end of the run besides a signal (e.g. :meth:`Convergence.hook`,
+    called as ``stop(world)`` after every control step); the run ends with the chunk it stopped.
 
     A stop signal (SIGINT or SIGTERM, :func:`sim.io.graceful_stop`) ends the
     run cleanly at the next control step: the recording up to that step is
@@ -246,9 +259,12 @@ def simulate(
                     if progress is not None:
                         progress(base + step, total)
 
-                parts.append(world.run(k * ctrl_dt, progress=chunk_progress, stop=stop_requested))
+                before = world.steps
+                parts.append(world.run(k * ctrl_dt, progress=chunk_progress, stop=stop_rule(stop)))
                 done += k
                 interrupted = stop_requested()
+                if world.steps - before < k and not interrupted:
+                    break  # the stop ended this chunk early: the swarm is still
         except RunFailure as exc:
             # the recording up to the fault travels with the failure, for run_scenario to keep
             partial = getattr(exc, "recording", None)
@@ -317,9 +333,10 @@ def metrics_of(
     duration rounded up to whole control periods, :func:`sim.world.control_steps`),
     ``simulated_seconds`` (what the recording holds), ``interrupted``,
     ``failed`` and ``failure`` (``{"error": message, "time": seconds}`` of a run
-    that stopped at a fault, else ``null``), ``timing`` (seconds per phase) and ``events``
-    (every robot failure and arrival that fired: its time, robot, kind, the time it fired at, and H
-    just before and just after it).
+    that stopped at a fault, else ``null``), ``until`` and ``converged_at`` (when
+    the swarm became still, :class:`Convergence`, or ``None``), ``timing`` (seconds
+    per phase) and ``events`` (every robot failure and arrival that fired: its time,
+    robot, kind, the time it fired at, and H just before and just after it).
     ``max_coverage`` is the uniform-density bound C_max of Section 4, also for a
     non-uniform density (``density`` names it).
 
@@ -352,6 +369,9 @@ def metrics_of(
         "interrupted": bool(interrupted),
         "failed": failure is not None,
         "failure": failure,
+        "until": scenario.run.until,
+        # when the swarm became still (Convergence), read from the records; None if it did not
+        "converged_at": Convergence.of(scenario).scan(recording.times, recording.positions),
         "density": scenario.density.kind,
         "time": np.asarray(recording.times, dtype=float),
         "coverage": cov,
@@ -599,9 +619,10 @@ def _run_into(scenario, world, out: Path, *, force, quiet, outputs, say) -> dict
     timing = {}
     summary = {"out": out, "interrupted": False, "timing": timing}
     t0 = time.perf_counter()
+    stop = Convergence.of(scenario).hook(world, 1) if scenario.run.until == "converged" else None
     try:
         with Progress("simulate", enabled=not quiet) as bar:
-            recording, interrupted = simulate(world, scenario.run.duration, progress=bar)
+            recording, interrupted = simulate(world, scenario.run.duration, progress=bar, stop=stop)
     except RunFailure as exc:
         timing["simulate"] = time.perf_counter() - t0
         partial = getattr(exc, "recording", None)

@@ -20,7 +20,6 @@ from sim.world.loop import (
     World,
     WorldConfig,
     control_steps,
-    hold_on_boundary,
     substeps,
 )
 from sim.world.mjcf import (
@@ -35,6 +34,7 @@ from sim.world.mjcf import (
 )
 from sim.world.raycast import RaySensor, crosscheck, rays_to_visibility, visibility_from_rays
 from sim.world.recording import FiredEvent, Recording
+from sim.world.walls import hold_on_boundary
 
 __all__ = [
     "CONTACTS",

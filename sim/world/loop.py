@@ -9,7 +9,12 @@ One control step (:meth:`World.step`), every ``ctrl_dt`` seconds:
    for all the communication discs): its own VP and the positions, radii and VPs
    of the robots in its communication disc;
 4. call the controller on each view, u_i = controller(view_i);
-5. write u_i as the ctrl of robot i's two velocity actuators;
+5. write u_i as the ctrl of robot i's two velocity actuators, and as its joint
+   velocity, so that the robot moves at u_i from the start of the period (a
+   velocity actuator alone would spend the first physics step at the old
+   velocity, moving the robot by sim_dt·(u_prev − u_i) off the step the law
+   planned: eq. (1) sampled, x ← x + ctrl_dt·u_i, is what the laws and their
+   step checks assume);
 6. step the physics ``n_substeps = ctrl_dt / sim_dt`` times;
    after each of them, every robot's move in that physics step is checked
    against the walls along its whole length and clipped there
@@ -50,19 +55,18 @@ from pathlib import Path
 import numpy as np
 import shapely
 
-from controllers.base import local_views
+from controllers.base import local_views, view_reach
 from controllers.events import FAIL, RobotEvent, Schedule
-from sim.errors import InvalidInput, InvalidParameter, InvalidRobots, RunFailure, WorldError
+from sim.errors import InvalidParameter, InvalidRobots, RunFailure, WorldError
 from sim.geometry import Density, Environment, cells, coverage, effective_radii, max_coverage
-from sim.geometry.visibility import visibilities, visibility
+from sim.geometry.visibility import visibilities
 from sim.io import atomic_write_text
 from sim.world.mjcf import DEFAULT_OPTIONS, MJCFOptions, build, check_robots, resolved
 from sim.world.raycast import RaySensor
 from sim.world.recording import FiredEvent, Recording
-from sim.world.walls import WallGuard
+from sim.world.walls import WallGuard, hold_on_boundary
 
 __all__ = [
-    "HOLD_SLACK",
     "MAX_RAYS",
     "MIN_RAYS",
     "SENSING",
@@ -73,7 +77,6 @@ __all__ = [
     "WorldConfig",
     "WorldError",
     "control_steps",
-    "hold_on_boundary",
     "substeps",
 ]
 
@@ -88,53 +91,6 @@ MAX_RAYS = 100_000
 
 STEP_RATIO_TOL = 1e-9
 """Relative tolerance of "ctrl_dt is an integer multiple of sim_dt" (decimal steps are not exact in binary)."""
-
-HOLD_SLACK = 1e-15
-"""Times (max |vertex coordinate| + diam(A)): the inward nudges :func:`hold_on_boundary` tries when the
-foot of the perpendicular rounds outside A; ten of them stay below the visibility sweep's on-∂A
-tolerance (1e-14 of the same scale), so the robot still senses itself on ∂A."""
-
-
-def hold_on_boundary(env: Environment, point) -> np.ndarray:
-    """The point of ∂A nearest to ``point`` (a point just outside A), as a point of A.
-
-    The foot of the perpendicular on the nearest edge; if round-off puts it a
-    hair outside A, or where the visibility sweep cannot resolve it (a foot
-    within round-off of an oblique edge, about 3 in 1000 on the catalogue's
-    zigzag), it is nudged inward along that edge's normal by at most ten
-    :data:`HOLD_SLACK` steps, so it stays on ∂A as the visibility sweep sees it.
-
-    Examples
-    --------
-    >>> env = Environment([(0, 0), (3, 0), (3, 1), (0, 1)])
-    >>> hold_on_boundary(env, (1.25, -0.001)).tolist()
-    [1.25, 0.0]
-    >>> hold_on_boundary(env, (3.002, 1.001)).tolist()  # past a corner: the corner
-    [3.0, 1.0]
-    """
-    p = np.asarray(point, dtype=float)
-    e = env.edges
-    a, ab = e[:, 0], e[:, 1] - e[:, 0]
-    t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.einsum("ij,ij->i", ab, ab), 0.0, 1.0)
-    feet = a + t[:, None] * ab
-    k = int(np.argmin(np.hypot(*(feet - p).T)))
-    q = feet[k]
-    inward = np.array([-ab[k, 1], ab[k, 0]]) / math.hypot(*ab[k])  # A lies left of every edge
-    step = HOLD_SLACK * (float(np.abs(env.vertices).max()) + env.diameter)
-    for m in range(11):
-        c = q + m * step * inward if m else q
-        if env.contains(c) and _sweepable(env, c):
-            return c
-    raise WorldError(f"no point of {env.name!r} within {10 * step:.3g} of the foot {q.tolist()} on ∂A")
-
-
-def _sweepable(env: Environment, point) -> bool:
-    """Whether the visibility sweep resolves ``point`` (a point of A on, or next to, ∂A)."""
-    try:
-        visibility(env, point)
-    except (InvalidInput, ZeroDivisionError):  # the sweep divides by zero one ulp from a pinch
-        return False
-    return True
 
 
 def substeps(sim_dt: float, ctrl_dt: float) -> int:
@@ -375,6 +331,10 @@ class World:
         rng = np.random.default_rng(config.seed)
         self._phase = rng.uniform(0.0, 2.0 * math.pi / config.rays, size=self.n)
         self._vis_cache = None  # (positions, analytic VPs) of the last analytic sensing
+        # how far beyond eq. (12) the robots hear, as the law asks
+        self._reach = view_reach(controller, config.ctrl_dt, float(effective_radii(env, r).max()))
+        # how close a robot's centre comes to a wall: its body radius if the body collides, else 0
+        self._body = self._body_radius if options.contact == "body" else 0.0
         self.timing = StepTiming()
         self._first_warning: dict = {}
         self.reset()
@@ -516,6 +476,7 @@ class World:
         u = self._controls(x, vis, live)
         t2 = time.perf_counter()
         self.data.ctrl[self._act] = u
+        self.data.qvel[self._vadr] = u  # the robot moves at u from the start of the period (step 5)
         before = [w.number for w in self.data.warning]
         for _ in range(self.config.n_substeps):
             start = self.positions
@@ -547,15 +508,16 @@ class World:
     def _controls(self, x, vis, live) -> np.ndarray:
         """u_i of every robot: the law on the views of the robots in play (``live``; ``None``: all), 0 for
         the rest.  A view holds the robots' own ids (``index``, ``neighbour_ids``)."""
-        period = self.config.ctrl_dt
+        # a shared clock (turn-taking), the law's wider reach and the body clearance (controllers.base)
+        extra = (self.config.ctrl_dt, self.steps, self._reach, self._body)
         if live is None:
             u, ids = np.empty((self.n, 2)), range(self.n)
-            views = local_views(self.env, x, self.radii, self.config.density, vis, period=period)
+            views = local_views(self.env, x, self.radii, self.config.density, vis, *extra)
         else:
             u, ids = np.zeros((self.n, 2)), live
             some = len(live) > 0
             views = (
-                local_views(self.env, x[live], self.radii[live], self.config.density, vis, period)
+                local_views(self.env, x[live], self.radii[live], self.config.density, vis, *extra)
                 if some
                 else []
             )
@@ -622,13 +584,13 @@ class World:
         ``duration`` is rounded up to a whole number of control steps
         (:func:`control_steps`).  ``progress``, if given, is called as
         ``progress(step, total)`` after every control step.  ``stop``, if given,
-        is called after every control step too; when it returns true the run
-        records the current state and returns early (a clean stop at a step
-        boundary, for signals).  A :class:`~sim.errors.RunFailure` during the run
-        (a robot left A, a bad control, or a ``ValueError`` / ``ArithmeticError``
-        of a solver, raised as :class:`~sim.errors.WorldError`) carries the
-        recording up to the last record before the fault as its ``recording``
-        attribute.
+        is called as ``stop(world)`` after every control step too; when it returns
+        true the run records the current state and returns early (a clean stop at a
+        step boundary: for signals, or once the swarm is still).  A
+        :class:`~sim.errors.RunFailure` during the run (a robot left A, a bad
+        control, or a ``ValueError`` / ``ArithmeticError`` of a solver, raised as
+        :class:`~sim.errors.WorldError`) carries the recording up to the last
+        record before the fault as its ``recording`` attribute.
         """
         if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration >= 0):
             raise InvalidParameter(f"duration must be a non-negative number of seconds, got {duration!r}")
@@ -676,7 +638,7 @@ class World:
         try:
             for s in range(1, total + 1):
                 self.step()
-                stopping = stop is not None and stop()
+                stopping = stop is not None and bool(stop(self))
                 if s % self.config.record_every == 0 or s == total or stopping:
                     record()
                 if progress is not None:

@@ -229,9 +229,11 @@ def test_interrupt_keeps_finished_chunks():
             ctrl_dt = 0.5
 
         calls = 0
+        steps = 0
 
         def run(self, duration, progress=None, stop=None):
             FakeWorld.calls += 1
+            FakeWorld.steps += round(duration / FakeWorld.config.ctrl_dt)
             if FakeWorld.calls == 3:
                 raise KeyboardInterrupt
             return Part((FakeWorld.calls - 1) * 1.0, FakeWorld.calls * 1.0)

@@ -134,7 +134,7 @@ def test_stop_flag_ends_a_run_at_the_next_step_with_a_record():
     env = Environment.from_file(SMALL_ENV)
     world = World(env, [(0.3, 0.3), (0.55, 0.35)], [0.5, 0.6], controllers.make("visibility-power"))
     calls = []
-    rec = world.run(1.0, stop=lambda: calls.append(1) or len(calls) >= 3)
+    rec = world.run(1.0, stop=lambda _world: calls.append(1) or len(calls) >= 3)
     assert len(calls) == 3 and rec.times[-1] == pytest.approx(0.15)
 
 

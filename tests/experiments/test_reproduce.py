@@ -64,6 +64,11 @@ def test_every_claim_has_source_tolerance_kind_and_robustness(quick):
         assert c["source"] and c["tolerance"] and c["paper"] and c["ours"] and isinstance(c["met"], bool)
         assert c["kind"] in (CHECK, BY_CONSTRUCTION)
         r = c["robustness"]
+        if report["sections"][c["study"]]["trials"] is None:
+            # a study without a trial family (the extension study's fixed packed starts): no robustness
+            assert not report["sections"][c["study"]]["extension"] or (r["trials"], r["met"]) == (0, 0)
+            assert report["sections"][c["study"]]["extension"], c["id"]  # every paper study has trials
+            continue
         assert r["trials"] == report["trials"] and 0 <= r["met"] <= r["trials"]
         assert r["met"] == sum(r["verdicts"]) and len(r["values"]) == r["trials"]
         assert r["seed"].startswith("numpy.random.default_rng([2015") and r["rule"] and r["environment"]
@@ -234,15 +239,21 @@ def test_bad_options(capsys):
 # Every check of Section 4 that the bundled reconstructions reproduce in quick mode, so that a change to
 # the law, the world or a scenario that loses one fails here.  Not among them: study 1's ">= 99 % of
 # C_max" (the law's local maxima stay near 97 % even in a convex domain, the full report's probe), study 2
-# from outside the corridors (no node enters a corridor, H reaches C_max), and the H(t)-monotone rows of
-# studies 1-4 at 1e-6 (the sampled law steps over kinks of H; see the report).
+# from outside the corridors (no node enters a corridor, H reaches C_max).  The H(t)-monotone rows of
+# studies 1-4 hold since their law checks each step on local data, robots taking turns
+# (controllers.local_check).  Study 5's full coverage is lost to the same check: its unlimited
+# sensors gain only through frontiers swinging into the shadow, which no local data can vouch for.
 EXPECTED_MET = {
+    "study1-monotone",
+    "study2-monotone",
+    "study2-hall-monotone",
+    "study3-monotone",
+    "study4-monotone",
     "study3-idle",
     "study3-geodesic",
     "study3-tessellation",
     "study4-passage",
     "study4-vp-final",
-    "study5",
     "study5-strip",
     "study5-monotone",
     "fig19-monotone",

@@ -22,6 +22,7 @@ from sim.experiments.scenario.reader import (
 from sim.experiments.scenario.schema import (
     AUTO,
     DENSITY_KINDS,
+    RUN_UNTIL,
     ControllerSpec,
     DensitySpec,
     EventSpec,
@@ -41,6 +42,7 @@ __all__ = [
     "AUTO",
     "DEFAULT_SCENARIO",
     "DENSITY_KINDS",
+    "RUN_UNTIL",
     "ControllerSpec",
     "DensitySpec",
     "EventSpec",

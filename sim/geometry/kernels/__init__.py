@@ -6,6 +6,7 @@
 ``grid``           a uniform grid over ∂A: edges near a point, vertices on a ray
 ``clip``           a star-shaped ring clipped to a disc: C = VP ∩ B (Def. 2)
 ``exposed``        the exposed boundary of ∪ C_i: H (eq. 2), its gradient (eq. 29)
+``exclusive``      the boundary of D \\ ∪ C_j: what one disc alone adds to H
 ``power_cells``    the range-limited visibility power cells (eq. 10)
 ``source_arcs``    the boundary arcs of a union of geodesic source discs
 ``primitives``     point in ring, turn angles, crossings shared by the others
@@ -20,6 +21,7 @@ True
 """
 
 from sim.geometry.kernels.clip import clip_ring_disc
+from sim.geometry.kernels.exclusive import exclusive_pieces, uniform_exclusive_area
 from sim.geometry.kernels.exposed import exposed_one, uniform_gradient, uniform_union_area
 from sim.geometry.kernels.grid import grid_build
 from sim.geometry.kernels.local_sweep import limited_sweeps
@@ -32,6 +34,7 @@ __all__ = [
     "cell_one",
     "cells_all",
     "clip_ring_disc",
+    "exclusive_pieces",
     "exposed_one",
     "grid_build",
     "in_closed_domain",
@@ -41,6 +44,7 @@ __all__ = [
     "source_arcs",
     "sweep",
     "sweep_subset",
+    "uniform_exclusive_area",
     "uniform_gradient",
     "uniform_union_area",
 ]
