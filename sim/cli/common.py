@@ -7,16 +7,20 @@ turns into the one-line ``viscov: error: COMMAND: argument --OPTION: ...``.
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+from pathlib import Path
 
 from sim.experiments.scenario import parse_size
-from sim.io import TOMLDecodeError, loads_toml
+from sim.io import TOMLDecodeError, loads_toml, stop_signal
 
 __all__ = [
     "PROG",
     "UNITS_NOTE",
     "assignment",
+    "interrupted_code",
     "nonneg_int",
+    "out_path",
     "positive_float",
     "positive_int",
     "say",
@@ -35,6 +39,17 @@ UNITS_NOTE = (
 def say(message: str) -> None:
     """One line on standard error (progress and summaries; standard output holds results)."""
     sys.stderr.write(message + "\n")
+
+
+def interrupted_code() -> int:
+    """The exit code of a stopped command: 128 + the signal (130 for Ctrl-C, 143 for SIGTERM).
+
+    Examples
+    --------
+    >>> interrupted_code() in (130, 143)
+    True
+    """
+    return 128 + (stop_signal() or signal.SIGINT)
 
 
 def video_size(text: str) -> tuple[int, int]:
@@ -83,6 +98,19 @@ def nonneg_int(text: str) -> int:
     if v < 0:
         raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {v}")
     return v
+
+
+def out_path(text: str) -> Path:
+    """A path to write to; not empty (``Path("")`` would silently be the current directory).
+
+    Examples
+    --------
+    >>> out_path("runs/a").as_posix()
+    'runs/a'
+    """
+    if not text.strip() or "\0" in text:
+        raise argparse.ArgumentTypeError(f"expected a path, got {text!r}")
+    return Path(text)
 
 
 def positive_float(text: str) -> float:

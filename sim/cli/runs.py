@@ -20,14 +20,15 @@ receives, each file written atomically::
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 from sim.cli.common import (
     PROG,
     UNITS_NOTE,
     assignment,
+    interrupted_code,
     nonneg_int,
+    out_path,
     positive_float,
     positive_int,
     say,
@@ -58,7 +59,11 @@ def add_commands(sub) -> None:
         help=f"scenario file or bundled name (default: {DEFAULT_SCENARIO})",
     )
     r.add_argument(
-        "--out", type=Path, default=None, metavar="DIR", help="run directory (default: runs/NAME-TIMESTAMP)"
+        "--out",
+        type=out_path,
+        default=None,
+        metavar="DIR",
+        help="run directory (default: runs/NAME-TIMESTAMP)",
     )
     r.add_argument(
         "--video",
@@ -135,13 +140,13 @@ def add_commands(sub) -> None:
         description="Plot H(t) of several run directories in one figure, each with its C_max (Fig. 14).",
     )
     c.add_argument("run_dirs", type=Path, nargs="+", help="run directories (each with a metrics.json)")
-    c.add_argument("--out", type=Path, required=True, help="output stem: writes STEM.png and STEM.svg")
+    c.add_argument("--out", type=out_path, required=True, help="output stem: writes STEM.png and STEM.svg")
     c.add_argument("--title", default=None, help="figure title (default: none)")
     c.set_defaults(handler=compare)
 
 
 def run(args) -> int:
-    """``viscov run``: 0 when done, 130 when interrupted (the finished files are kept)."""
+    """``viscov run``: 0 when done, 130/143 when stopped by SIGINT/SIGTERM (the finished files are kept)."""
     scenario = load_scenario(args.scenario or DEFAULT_SCENARIO)
     overrides = {}
     if args.seed is not None:
@@ -160,12 +165,12 @@ def run(args) -> int:
     out = args.out if args.out is not None else default_out_dir(scenario.name)
     summary = run_scenario(scenario, out, force=args.force, outputs=run_outputs(scenario), say=say)
     if summary["interrupted"]:
-        return 130
+        return interrupted_code()
     total = sum(v for k, v in summary["timing"].items() if k in ("simulate", "plots", "video"))
-    say(
-        f"{PROG}: done in {total:.1f} s: H = {summary['final_coverage']:.4f} of A "
-        f"(C_max = {summary['max_coverage']:.4f}) -> {out}"
-    )
+    # C_max bounds the covered area fraction; next to a density-weighted H it would mislead
+    bound = f" (C_max = {summary['max_coverage']:.4f})" if scenario.density.kind == "uniform" else ""
+    weighted = "" if scenario.density.kind == "uniform" else f", weighted by the {scenario.density.kind} φ"
+    say(f"{PROG}: done in {total:.1f} s: H = {summary['final_coverage']:.4f} of A{weighted}{bound} -> {out}")
     print(out)
     return 0
 
@@ -207,8 +212,8 @@ def compare(args) -> int:
         raise UsageError(f"--out {args.out}: directory {args.out.parent} does not exist")
     try:
         paths = compare_runs(args.run_dirs, args.out, title=args.title)
-    except (ValueError, KeyError, json.JSONDecodeError) as exc:
-        raise UsageError(f"cannot compare: {exc}") from None
+    except (ValueError, KeyError, TypeError, AttributeError, RecursionError) as exc:
+        raise UsageError(f"cannot compare: {type(exc).__name__}: {exc}") from None
     for p in paths:
         print(p)
     return 0

@@ -18,7 +18,7 @@ starts on its environment,
 
 once as the paper has it (``escape = false``) and once with the escape of idle
 robots (``escape = true``), each until the swarm is still
-(``run.until = "converged"``, :class:`sim.experiments.run.Convergence`) or the
+(``run.until = "converged"``, :class:`sim.experiments.stopping.Convergence`) or the
 cap.  The report lists H/C_max at the end, when the swarm became still, how
 many robots contributed nothing at the start and at the end, and the largest
 fall of H between records.  Quick mode runs the study-3 environment only, at

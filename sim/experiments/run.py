@@ -15,31 +15,34 @@ directory is created, so bad input writes nothing.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import itertools
 import math
 import os
-import shutil
-import signal
-import threading
+import tempfile
 import time
+import xml.etree.ElementTree as ET
+import zipfile
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from controllers.rollout import rollout
-from sim.errors import InvalidInput, ScenarioError, UsageError
+from sim.errors import InvalidInput, RunFailure, ScenarioError, UsageError
 from sim.experiments.scenario import Scenario, parse_scenario, to_toml
-from sim.geometry import cells, effective_radii, max_coverage
-from sim.io import Progress, atomic_write_text, write_json
-from sim.world import FiredEvent, Recording, World, WorldConfig
+from sim.experiments.stopping import Convergence, stop_rule
+from sim.geometry import cells, max_coverage, unlimited_radius
+from sim.io import Progress, atomic_write_text, graceful_stop, held_signals, stop_requested, write_json
+from sim.world import FiredEvent, Recording, World, WorldConfig, control_steps
 
 __all__ = [
     "ENGINES",
+    "NAME_BYTES",
+    "PLOT_FILES",
     "RUN_FILES",
-    "Convergence",
     "Finished",
     "Output",
     "SavedRun",
@@ -51,87 +54,36 @@ __all__ = [
     "load_run",
     "metrics_of",
     "run_scenario",
+    "safe_name",
+    "sensing_radii",
     "simulate",
 ]
 
 RUN_FILES = ("scenario.toml", "environment.json", "model.xml", "trajectory.npz", "metrics.json", "video.mp4")
-"""The files a run writes; ``--force`` replaces these (and ``plots/``) and nothing else."""
+"""The files a run writes; ``--force`` replaces these (and :data:`PLOT_FILES` in ``plots/``) and nothing else."""
+
+PLOT_FILES = ("coverage.png", "coverage.svg", "states.png", "states.svg")
+"""The figures a run writes into ``plots/`` (:func:`sim.viz.plots.write_run_plots`); other files there are kept."""
+
+NAME_BYTES = 96
+"""Longest folder name (UTF-8 bytes) :func:`safe_name` makes from a scenario or sweep name."""
 
 ENGINES = ("world", "kinematic")
 """How :func:`headless_recording` simulates: the MuJoCo world, or the kinematic eq.-(1) rollout."""
 
 
-@dataclass
-class Convergence:
-    """The stop of ``run.until = "converged"`` (Theorem 2: the swarm converges to ‖u_i‖ = 0).
-
-    Converged: over the last ``hold`` seconds (``run.converged_hold``), every robot moved
-    slower than ``speed`` (``run.converged_speed``) of its own length per second, its length
-    being min(r_i, diam A) (an unlimited sensor's is diam A).  Speeds are the realised
-    ones between two records, ‖x_i(t') − x_i(t)‖ / (t' − t) (in the world, ‖u_i‖ itself
-    away from walls), so the same rule reads a world run while it runs and any recording
-    afterwards.  Both settings are scale-free: the speed is in radii per second, and
-    during ``hold`` no robot moves more than ``speed·hold`` of its radius (1 % by
-    default).  ``reached_at`` is the time from which the swarm stayed that still; a run
-    with ``until = "converged"`` stops ``hold`` later (``duration`` stays the cap).
+def sensing_radii(scenario: Scenario) -> np.ndarray:
+    """The robots' radii as simulated: scaled by ``radii_scale``, and ``inf`` from R_∞ = 2·diam(A) on.
 
     Examples
     --------
-    >>> watch = Convergence(np.array([1.0, 2.0]), speed=1e-3, hold=0.2)
-    >>> still = np.zeros((2, 2))
-    >>> [watch.update(t, still) for t in (0.0, 0.1, 0.2, 0.3)], watch.reached_at
-    ([False, False, True, True], 0.0)
+    >>> from sim.experiments.scenario import load_scenario, with_overrides
+    >>> s = with_overrides(load_scenario("study5"), {"robots.radii": [0.5, 1e12]})
+    >>> sensing_radii(s).tolist()
+    [0.5, inf]
     """
-
-    lengths: np.ndarray
-    speed: float
-    hold: float
-    reached_at: float | None = None
-    last: tuple | None = field(default=None, repr=False)
-    since: float | None = field(default=None, repr=False)
-
-    @classmethod
-    def of(cls, scenario: Scenario) -> Convergence:
-        """The watch for ``scenario``'s robots (those that join included) and run settings."""
-        joining = [e.radius for e in scenario.schedule.joins]
-        r = scenario.robots.effective_radii
-        if joining:
-            r = np.concatenate([r, effective_radii(scenario.env, joining)])
-        r = np.minimum(r, scenario.env.diameter)
-        return cls(r, scenario.run.converged_speed, scenario.run.converged_hold)
-
-    def update(self, t: float, positions) -> bool:
-        """Feed the state at time ``t``; true once the swarm has been still for ``hold`` seconds."""
-        x = np.asarray(positions, dtype=float)
-        if self.last is not None:
-            t0, x0 = self.last
-            v = np.hypot(*(x - x0).T) / (t - t0)
-            if np.all(v <= self.speed * self.lengths):
-                self.since = t0 if self.since is None else self.since
-            else:
-                self.since = None
-        self.last = (t, x.copy())
-        # a relative 1e-9: times are sums of control periods, exact only up to round-off
-        if self.since is not None and t - self.since >= self.hold * (1.0 - 1e-9):
-            self.reached_at = self.since
-            return True
-        return False
-
-    def scan(self, times, positions) -> float | None:
-        """:attr:`reached_at` for a whole recording (the first time it holds), or ``None``."""
-        for t, x in zip(times, positions, strict=True):
-            if self.update(float(t), x):
-                return self.reached_at
-        return None
-
-    def hook(self, world, every: int):
-        """``World.run``'s ``stop``: :meth:`update` at the records (every ``every`` steps), as a recording reads."""
-        self.update(world.time, world.positions)
-
-        def stop(w) -> bool:
-            return w.steps % every == 0 and self.update(w.time, w.positions)
-
-        return stop
+    r = scenario.robots.effective_radii
+    return np.where(r >= unlimited_radius(scenario.env), math.inf, r)
 
 
 def build_world(scenario: Scenario, *, record_every: int = 1) -> World:
@@ -163,7 +115,7 @@ def build_world(scenario: Scenario, *, record_every: int = 1) -> World:
         return World(
             env,
             scenario.robots.positions_array,
-            scenario.robots.effective_radii,
+            sensing_radii(scenario),
             scenario.controller.make(env),
             config=config,
             events=scenario.schedule,
@@ -190,17 +142,17 @@ def headless_recording(scenario: Scenario, engine: str = "world", record_every: 
     """
     if engine == "world":
         world = build_world(scenario, record_every=record_every)
-        stop = (
+        until = (
             Convergence.of(scenario).hook(world, record_every) if scenario.run.until == "converged" else None
         )
-        return world.run(scenario.run.duration, stop=stop)
+        return world.run(scenario.run.duration, stop=stop_rule(until))
     if engine != "kinematic":
         raise ScenarioError(f"{scenario.origin}: engine must be one of {ENGINES}, got {engine!r}")
     env, run = scenario.env, scenario.run
     x0 = scenario.robots.positions_array
-    r = scenario.robots.effective_radii
+    r = sensing_radii(scenario)
     density = scenario.density.make(env)
-    steps = round(run.duration / run.ctrl_dt)
+    steps = control_steps(run.duration, run.ctrl_dt)
     t0 = time.perf_counter()
     schedule = scenario.schedule
     ro = rollout(
@@ -267,12 +219,16 @@ def simulate(
 ):
     """Run ``world`` for ``duration`` seconds in chunks; return ``(recording, interrupted)``.
 
-    ``stop`` is :meth:`World.run`'s early stop (e.g. :meth:`Convergence.hook`); the run
-    ends with the chunk it stopped.
+    ``stop`` is an early end of the run besides a signal (e.g. :meth:`Convergence.hook`,
+    called as ``stop(world)`` after every control step); the run ends with the chunk it stopped.
 
-    Ctrl-C (``KeyboardInterrupt``) ends the run cleanly: the chunks that
-    finished are returned (``interrupted`` is ``True``; the recording is
-    ``None`` if not even the first chunk finished).  Each chunk is a
+    A stop signal (SIGINT or SIGTERM, :func:`sim.io.graceful_stop`) ends the
+    run cleanly at the next control step: the recording up to that step is
+    returned and ``interrupted`` is ``True``; a second signal stops at once
+    with the chunks that finished (``None`` if not even the first did).  A
+    :class:`~sim.errors.RunFailure` (a robot left A) is raised with the
+    recording up to the fault as its ``recording`` attribute and the simulated
+    time of the fault as ``time``.  Each chunk is a
     :meth:`World.run` from the state the previous one left, and their
     recordings are joined (the first sample of a chunk repeats the last of the
     one before and is dropped), so an uninterrupted run records exactly what a
@@ -291,27 +247,39 @@ def simulate(
     (5, False)
     """
     ctrl_dt = world.config.ctrl_dt
-    total = round(duration / ctrl_dt)
+    total = control_steps(duration, ctrl_dt)
     per = min(max(min_chunk_steps, math.ceil(total / max(chunks, 1))), max(max_chunk_steps, min_chunk_steps))
     parts, done, interrupted = [], 0, False
-    try:
-        while done < total:
-            k = min(per, total - done)
+    with graceful_stop():
+        try:
+            while done < total and not interrupted:
+                k = min(per, total - done)
 
-            def chunk_progress(step, _total, base=done):
-                if progress is not None:
-                    progress(base + step, total)
+                def chunk_progress(step, _total, base=done):
+                    if progress is not None:
+                        progress(base + step, total)
 
-            if stop is None:
-                parts.append(world.run(k * ctrl_dt, progress=chunk_progress))
-            else:
                 before = world.steps
-                parts.append(world.run(k * ctrl_dt, progress=chunk_progress, stop=stop))
-                if world.steps - before < k:
-                    break  # the stop ended this chunk early
-            done += k
-    except KeyboardInterrupt:
-        interrupted = True
+                parts.append(world.run(k * ctrl_dt, progress=chunk_progress, stop=stop_rule(stop)))
+                done += k
+                interrupted = stop_requested()
+                if world.steps - before < k and not interrupted:
+                    break  # the stop ended this chunk early: the swarm is still
+        except RunFailure as exc:
+            # the recording up to the fault travels with the failure, for run_scenario to keep
+            partial = getattr(exc, "recording", None)
+            if partial is not None and len(partial.times):
+                parts.append(partial)
+            exc.recording = join_recordings(parts)
+            exc.time = world.time
+            raise
+        except KeyboardInterrupt:
+            interrupted = True
+        except SystemError:
+            # a second stop signal that landed inside compiled (numba) code surfaces as a SystemError
+            if not stop_requested():
+                raise
+            interrupted = True
     return join_recordings(parts), interrupted
 
 
@@ -349,7 +317,9 @@ def join_recordings(parts: Sequence[Recording]) -> Recording | None:
     )
 
 
-def metrics_of(recording: Recording, scenario: Scenario, *, interrupted: bool = False, timing=None) -> dict:
+def metrics_of(
+    recording: Recording, scenario: Scenario, *, interrupted: bool = False, timing=None, failure=None
+) -> dict:
     """The ``metrics.json`` content for a recording of ``scenario``.
 
     Arrays become lists when written (:func:`sim.io.write_json`); ``inf`` radii
@@ -359,10 +329,16 @@ def metrics_of(recording: Recording, scenario: Scenario, *, interrupted: bool = 
     ``controller`` (kind and parameters), ``warnings`` (MuJoCo), the run
     settings, ``world`` (the MuJoCo world as simulated: the body radius used, the
     contact model, the wall sizes), ``units`` (the environment's length unit,
-    ``null`` if it names none), ``interrupted``, ``until`` and ``converged_at`` (when
-    the swarm became still, :class:`Convergence`, or ``None``), ``timing`` (seconds per phase) and
-    ``events`` (every robot failure and arrival that fired: its time, robot, kind, the time it fired
-    at, and H just before and just after it).
+    ``null`` if it names none), ``duration`` (asked), ``control_steps`` (the
+    duration rounded up to whole control periods, :func:`sim.world.control_steps`),
+    ``simulated_seconds`` (what the recording holds), ``interrupted``,
+    ``failed`` and ``failure`` (``{"error": message, "time": seconds}`` of a run
+    that stopped at a fault, else ``null``), ``until`` and ``converged_at`` (when
+    the swarm became still, :class:`Convergence`, or ``None``), ``timing`` (seconds
+    per phase) and ``events`` (every robot failure and arrival that fired: its time,
+    robot, kind, the time it fired at, and H just before and just after it).
+    ``max_coverage`` is the uniform-density bound C_max of Section 4, also for a
+    non-uniform density (``density`` names it).
 
     Examples
     --------
@@ -388,11 +364,15 @@ def metrics_of(recording: Recording, scenario: Scenario, *, interrupted: bool = 
         "world": scenario.world.resolved(scenario.env, _all_positions(scenario), scenario.run.sim_dt),
         "units": getattr(scenario.env, "units", None),
         "duration": scenario.run.duration,
+        "control_steps": control_steps(scenario.run.duration, scenario.run.ctrl_dt),
         "simulated_seconds": float(recording.times[-1]) if len(recording.times) else 0.0,
         "interrupted": bool(interrupted),
+        "failed": failure is not None,
+        "failure": failure,
         "until": scenario.run.until,
         # when the swarm became still (Convergence), read from the records; None if it did not
         "converged_at": Convergence.of(scenario).scan(recording.times, recording.positions),
+        "density": scenario.density.kind,
         "time": np.asarray(recording.times, dtype=float),
         "coverage": cov,
         "max_coverage": float(recording.max_coverage),
@@ -427,36 +407,13 @@ Output = Callable[[Finished], dict | None]
 """Writes more files into a finished run directory; may return statistics for ``metrics.json``."""
 
 
-class _DeferInterrupt:
-    """Hold Ctrl-C while the trajectory and its metrics are written, then raise it.
-
-    The two files belong together; an interrupt between them would keep a
-    finished simulation's trajectory without its metrics.
-    """
-
-    def __enter__(self):
-        self.caught = False
-        self.previous = None
-        if threading.current_thread() is threading.main_thread():
-            self.previous = signal.signal(signal.SIGINT, self._hold)
-        return self
-
-    def _hold(self, signum, frame):
-        self.caught = True
-
-    def __exit__(self, *exc):
-        if self.previous is not None:
-            signal.signal(signal.SIGINT, self.previous)
-        if self.caught and exc[0] is None:
-            raise KeyboardInterrupt
-        return False
-
-
-def _save_recording(recording, out: Path, scenario, *, interrupted: bool, timing: dict) -> None:
-    with _DeferInterrupt():
+def _save_recording(recording, out: Path, scenario, *, interrupted: bool, timing: dict, failure=None) -> None:
+    # the two files belong together: a stop signal between them would keep a trajectory without metrics
+    with held_signals():
         recording.save(out / "trajectory.npz")
         write_json(
-            out / "metrics.json", metrics_of(recording, scenario, interrupted=interrupted, timing=timing)
+            out / "metrics.json",
+            metrics_of(recording, scenario, interrupted=interrupted, timing=timing, failure=failure),
         )
 
 
@@ -484,23 +441,66 @@ def check_out_dir(out: Path, *, force: bool = False, resume: bool = False) -> No
         raise UsageError(f"--out {out}: exists and is not a directory")
     if not resume and out.is_dir() and any(out.iterdir()) and not force:
         raise UsageError(f"--out {out}: directory is not empty; pass --force to replace its run files")
-    probe = out.resolve().parent
-    while not probe.exists():
+    if not str(out).strip():
+        raise UsageError("--out: an empty path")
+    try:
+        probe = out.resolve().parent
+    except (OSError, RuntimeError) as exc:
+        raise UsageError(f"--out {out}: cannot resolve it ({exc})") from None
+    while not probe.exists() and not probe.is_symlink():
         probe = probe.parent
-    if not os.access(probe, os.W_OK):
-        raise UsageError(f"--out {out}: cannot create it ({probe} is not writable)")
+    try:
+        # a real write, not os.access: root passes every access check, and /proc, /sys or a read-only
+        # mount refuse the write itself
+        os.rmdir(tempfile.mkdtemp(prefix=".viscov-probe-", dir=probe))
+    except OSError as exc:
+        raise UsageError(f"--out {out}: cannot create it ({probe}: {exc.strerror or exc})") from None
+
+
+_RESERVED = {"con", "prn", "aux", "nul", *(f"com{k}" for k in range(10)), *(f"lpt{k}" for k in range(10))}
+
+
+def safe_name(name: str) -> str:
+    """``name`` as one safe folder name: letters, digits, ``.``, ``-`` and ``_`` only, never a path.
+
+    Every other character (``/``, ``\\``, NUL, newlines, spaces, control and
+    format characters) becomes ``_``; leading dots, dashes and underscores are dropped (no
+    ``..``, no hidden folder, no option look-alike), the result is cut to
+    :data:`NAME_BYTES` UTF-8 bytes, and an empty or reserved name (``CON``,
+    ``NUL``, ``COM1``, ...) is prefixed with ``run-``.  The folder is therefore
+    always a direct child of the output root.
+
+    Examples
+    --------
+    >>> safe_name("study1"), safe_name("../x"), safe_name("/etc/passwd"), safe_name("a\\nb"), safe_name("NUL")
+    ('study1', 'x', 'etc_passwd', 'a_b', 'run-NUL')
+    >>> len(safe_name("é" * 500).encode()) <= NAME_BYTES, safe_name(".."), safe_name("-rf")
+    (True, 'run-', 'rf')
+    """
+    kept = "".join(c if (c.isalnum() and c.isprintable()) or c in "._-" else "_" for c in str(name))
+    kept = kept.lstrip("._-")
+    while len(kept.encode("utf-8")) > NAME_BYTES:
+        kept = kept[:-1]
+    if not kept.strip("_") or kept.split(".")[0].lower() in _RESERVED:
+        kept = f"run-{kept}"
+    return kept
 
 
 def default_out_dir(name: str, root: Path = Path("runs")) -> Path:
     """``root/NAME-YYYYmmdd-HHMMSS``, with ``-2``, ``-3``, ... appended if that exists: a new run directory.
 
+    ``NAME`` is :func:`safe_name` of ``name``, so the directory is always a
+    direct child of ``root``.
+
     Examples
     --------
     >>> default_out_dir("study1").parent.name, default_out_dir("study1").name.startswith("study1-")
     ('runs', True)
+    >>> default_out_dir("../../etc").parent.name
+    'runs'
     """
     stamp = time.strftime("%Y%m%d-%H%M%S")
-    base = root / f"{name}-{stamp}"
+    base = root / f"{safe_name(name)}-{stamp}"
     out, k = base, 1
     while out.exists():
         k += 1
@@ -531,16 +531,30 @@ def load_run(run_dir) -> SavedRun:
     scenario = parse_scenario(run_dir / "scenario.toml", check_controller=False)
     try:
         recording = Recording.load(run_dir / "trajectory.npz", scenario.env)
-    except (OSError, ValueError, KeyError) as exc:
-        raise UsageError(f"{run_dir / 'trajectory.npz'}: cannot load the recording ({exc})") from None
-    return SavedRun(scenario, recording, (run_dir / "model.xml").read_text())
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+        raise UsageError(
+            f"{run_dir / 'trajectory.npz'}: cannot load the recording ({type(exc).__name__}: {exc})"
+        ) from None
+    try:
+        model_xml = (run_dir / "model.xml").read_text(encoding="utf-8")
+        ET.fromstring(model_xml)
+    except (OSError, UnicodeDecodeError, ET.ParseError) as exc:
+        raise UsageError(f"{run_dir / 'model.xml'}: cannot read the model ({exc})") from None
+    return SavedRun(scenario, recording, model_xml)
 
 
 def _clear_run_files(out: Path) -> None:
+    """Remove the files a run writes (:data:`RUN_FILES`, :data:`PLOT_FILES`); keep everything else."""
     for name in RUN_FILES:
-        (out / name).unlink(missing_ok=True)
-    if (out / "plots").is_dir():
-        shutil.rmtree(out / "plots")
+        if (out / name).is_file() or (out / name).is_symlink():
+            (out / name).unlink()
+    plots = out / "plots"
+    if plots.is_dir() and not plots.is_symlink():
+        for name in PLOT_FILES:
+            if (plots / name).is_file():
+                (plots / name).unlink()
+        with contextlib.suppress(OSError):
+            plots.rmdir()  # only if nothing of the user's is left in it
 
 
 def _silent(message: str) -> None:
@@ -580,7 +594,20 @@ def run_scenario(
     out = Path(out)
     check_out_dir(out, force=force)
     world = build_world(scenario)
+    try:
+        return _run_into(scenario, world, out, force=force, quiet=quiet, outputs=outputs, say=say)
+    except OSError as exc:
+        raise RunFailure(f"{out}: {_io_fault(exc)}; kept the files that were complete") from None
 
+
+def _io_fault(exc: OSError) -> str:
+    """One line for an I/O fault while writing: the file and the reason."""
+    where = f"cannot write {exc.filename}" if exc.filename else "cannot write"
+    return f"{where} ({exc.strerror or type(exc).__name__})"
+
+
+def _run_into(scenario, world, out: Path, *, force, quiet, outputs, say) -> dict:
+    """:func:`run_scenario` after the checks: write ``out``; an ``OSError`` is the caller's to report."""
     out.mkdir(parents=True, exist_ok=True)
     if force:
         _clear_run_files(out)
@@ -593,8 +620,20 @@ def run_scenario(
     summary = {"out": out, "interrupted": False, "timing": timing}
     t0 = time.perf_counter()
     stop = Convergence.of(scenario).hook(world, 1) if scenario.run.until == "converged" else None
-    with Progress("simulate", enabled=not quiet) as bar:
-        recording, interrupted = simulate(world, scenario.run.duration, progress=bar, stop=stop)
+    try:
+        with Progress("simulate", enabled=not quiet) as bar:
+            recording, interrupted = simulate(world, scenario.run.duration, progress=bar, stop=stop)
+    except RunFailure as exc:
+        timing["simulate"] = time.perf_counter() - t0
+        partial = getattr(exc, "recording", None)
+        fault_time = float(getattr(exc, "time", world.time))
+        if partial is None:
+            raise RunFailure(f"{exc} (nothing recorded; kept scenario.toml and model.xml in {out})") from None
+        failure = {"error": str(exc), "time": fault_time}
+        _save_recording(partial, out, scenario, interrupted=False, timing=timing, failure=failure)
+        raise RunFailure(
+            f"{exc}; kept trajectory.npz and metrics.json up to t = {partial.times[-1]:.6g} s in {out}"
+        ) from None
     timing["simulate"] = time.perf_counter() - t0
     if interrupted:
         summary["interrupted"] = True

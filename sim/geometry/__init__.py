@@ -47,6 +47,7 @@ from sim.geometry.union import (
     effective_radii,
     gaussian_mixture,
     max_coverage,
+    unlimited_radius,
     validate_robots,
 )
 from sim.geometry.visibility import (
@@ -88,6 +89,7 @@ __all__ = [
     "overlap_lists",
     "room_points",
     "uniform_points",
+    "unlimited_radius",
     "validate_robots",
     "visibilities",
     "visibility_disc",

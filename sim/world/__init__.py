@@ -13,7 +13,15 @@ Examples
 
 from sim.errors import WorldError
 from sim.world.colours import robot_colors
-from sim.world.loop import MIN_RAYS, SENSING, StepTiming, World, WorldConfig, hold_on_boundary, substeps
+from sim.world.loop import (
+    MIN_RAYS,
+    SENSING,
+    StepTiming,
+    World,
+    WorldConfig,
+    control_steps,
+    substeps,
+)
 from sim.world.mjcf import (
     CONTACTS,
     DEFAULT_OPTIONS,
@@ -26,6 +34,7 @@ from sim.world.mjcf import (
 )
 from sim.world.raycast import RaySensor, crosscheck, rays_to_visibility, visibility_from_rays
 from sim.world.recording import FiredEvent, Recording
+from sim.world.walls import hold_on_boundary
 
 __all__ = [
     "CONTACTS",
@@ -42,6 +51,7 @@ __all__ = [
     "WorldError",
     "build",
     "check_robots",
+    "control_steps",
     "crosscheck",
     "default_body_radius",
     "hold_on_boundary",

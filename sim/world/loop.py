@@ -57,17 +57,17 @@ import shapely
 
 from controllers.base import local_views, view_reach
 from controllers.events import FAIL, RobotEvent, Schedule
-from sim.errors import InvalidInput, InvalidParameter, InvalidRobots, WorldError
+from sim.errors import InvalidParameter, InvalidRobots, RunFailure, WorldError
 from sim.geometry import Density, Environment, cells, coverage, effective_radii, max_coverage
-from sim.geometry.visibility import visibilities, visibility
+from sim.geometry.visibility import visibilities
 from sim.io import atomic_write_text
 from sim.world.mjcf import DEFAULT_OPTIONS, MJCFOptions, build, check_robots, resolved
 from sim.world.raycast import RaySensor
 from sim.world.recording import FiredEvent, Recording
-from sim.world.walls import WallGuard
+from sim.world.walls import WallGuard, hold_on_boundary
 
 __all__ = [
-    "HOLD_SLACK",
+    "MAX_RAYS",
     "MIN_RAYS",
     "SENSING",
     "STEP_RATIO_TOL",
@@ -76,7 +76,7 @@ __all__ = [
     "World",
     "WorldConfig",
     "WorldError",
-    "hold_on_boundary",
+    "control_steps",
     "substeps",
 ]
 
@@ -86,55 +86,11 @@ SENSING = ("analytic", "rays")
 MIN_RAYS = 8
 """Fewest rays per robot for ``sensing = "rays"``: fewer cannot rebuild a polygon with a reflex vertex."""
 
+MAX_RAYS = 100_000
+"""Most rays per robot and control step: beyond this the fan's memory, not the map, is the limit."""
+
 STEP_RATIO_TOL = 1e-9
 """Relative tolerance of "ctrl_dt is an integer multiple of sim_dt" (decimal steps are not exact in binary)."""
-
-HOLD_SLACK = 1e-15
-"""Times (max |vertex coordinate| + diam(A)): the inward nudges :func:`hold_on_boundary` tries when the
-foot of the perpendicular rounds outside A; ten of them stay below the visibility sweep's on-∂A
-tolerance (1e-14 of the same scale), so the robot still senses itself on ∂A."""
-
-
-def hold_on_boundary(env: Environment, point) -> np.ndarray:
-    """The point of ∂A nearest to ``point`` (a point just outside A), as a point of A.
-
-    The foot of the perpendicular on the nearest edge; if round-off puts it a
-    hair outside A, or where the visibility sweep cannot resolve it (a foot
-    within round-off of an oblique edge, about 3 in 1000 on the catalogue's
-    zigzag), it is nudged inward along that edge's normal by at most ten
-    :data:`HOLD_SLACK` steps, so it stays on ∂A as the visibility sweep sees it.
-
-    Examples
-    --------
-    >>> env = Environment([(0, 0), (3, 0), (3, 1), (0, 1)])
-    >>> hold_on_boundary(env, (1.25, -0.001)).tolist()
-    [1.25, 0.0]
-    >>> hold_on_boundary(env, (3.002, 1.001)).tolist()  # past a corner: the corner
-    [3.0, 1.0]
-    """
-    p = np.asarray(point, dtype=float)
-    e = env.edges
-    a, ab = e[:, 0], e[:, 1] - e[:, 0]
-    t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.einsum("ij,ij->i", ab, ab), 0.0, 1.0)
-    feet = a + t[:, None] * ab
-    k = int(np.argmin(np.hypot(*(feet - p).T)))
-    q = feet[k]
-    inward = np.array([-ab[k, 1], ab[k, 0]]) / math.hypot(*ab[k])  # A lies left of every edge
-    step = HOLD_SLACK * (float(np.abs(env.vertices).max()) + env.diameter)
-    for m in range(11):
-        c = q + m * step * inward if m else q
-        if env.contains(c) and _sweepable(env, c):
-            return c
-    raise WorldError(f"no point of {env.name!r} within {10 * step:.3g} of the foot {q.tolist()} on ∂A")
-
-
-def _sweepable(env: Environment, point) -> bool:
-    """Whether the visibility sweep resolves ``point`` (a point of A on, or next to, ∂A)."""
-    try:
-        visibility(env, point)
-    except (InvalidInput, ZeroDivisionError):  # the sweep divides by zero one ulp from a pinch
-        return False
-    return True
 
 
 def substeps(sim_dt: float, ctrl_dt: float) -> int:
@@ -150,6 +106,10 @@ def substeps(sim_dt: float, ctrl_dt: float) -> int:
     sim.errors.InvalidParameter: WorldConfig: ctrl_dt must be an integer multiple of sim_dt = 0.004, got 0.01 (ratio 2.5)
     """
     ratio = ctrl_dt / sim_dt
+    if not math.isfinite(ratio):
+        raise InvalidParameter(
+            "WorldConfig", "ctrl_dt", f"/ sim_dt is not a finite number ({ctrl_dt!r} / {sim_dt!r})"
+        )
     if round(ratio) < 1 or abs(ratio - round(ratio)) > STEP_RATIO_TOL * ratio:
         raise InvalidParameter(
             "WorldConfig",
@@ -157,6 +117,30 @@ def substeps(sim_dt: float, ctrl_dt: float) -> int:
             f"must be an integer multiple of sim_dt = {sim_dt!r}, got {ctrl_dt!r} (ratio {ratio:.6g})",
         )
     return round(ratio)
+
+
+def control_steps(duration: float, ctrl_dt: float) -> int:
+    """Control steps that simulate ``duration`` seconds: rounded up to a whole number of control periods.
+
+    A duration that is a multiple of ``ctrl_dt`` up to round-off
+    (:data:`STEP_RATIO_TOL`) gives exactly that many steps; any other is rounded
+    up, so a run never simulates less than it was asked to (``metrics.json``
+    records ``control_steps`` and ``simulated_seconds``).
+
+    Examples
+    --------
+    >>> control_steps(0.15, 0.05), control_steps(0.07, 0.05), control_steps(0.0, 0.05)
+    (3, 2, 0)
+    """
+    ratio = duration / ctrl_dt
+    if not math.isfinite(ratio):
+        raise InvalidParameter(
+            "run", "duration", f"/ ctrl_dt is not a finite number ({duration!r} / {ctrl_dt!r})"
+        )
+    nearest = round(ratio)
+    if abs(ratio - nearest) <= STEP_RATIO_TOL * max(ratio, 1.0):
+        return int(nearest)
+    return math.ceil(ratio)
 
 
 @dataclass(frozen=True)
@@ -217,6 +201,8 @@ class WorldConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
                 raise InvalidParameter("WorldConfig", name, f"must be an integer >= {lo}, got {v!r}")
+        if self.rays > MAX_RAYS:
+            raise InvalidParameter("WorldConfig", "rays", f"must be at most {MAX_RAYS}, got {self.rays!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
             raise InvalidParameter("WorldConfig", "seed", f"must be an integer, got {self.seed!r}")
         if not isinstance(self.mjcf, MJCFOptions):
@@ -595,14 +581,20 @@ class World:
     def run(self, duration: float, progress=None, stop=None) -> Recording:
         """Run for ``duration`` simulated seconds from the current state; return the recording.
 
-        ``duration`` is rounded to a whole number of control steps.  ``progress``,
-        if given, is called as ``progress(step, total)`` after every control step.
-        ``stop``, if given, is called as ``stop(world)`` after every control step; when
-        it returns true the run records that state and ends early.
+        ``duration`` is rounded up to a whole number of control steps
+        (:func:`control_steps`).  ``progress``, if given, is called as
+        ``progress(step, total)`` after every control step.  ``stop``, if given,
+        is called as ``stop(world)`` after every control step too; when it returns
+        true the run records the current state and returns early (a clean stop at a
+        step boundary: for signals, or once the swarm is still).  A
+        :class:`~sim.errors.RunFailure` during the run (a robot left A, a bad
+        control, or a ``ValueError`` / ``ArithmeticError`` of a solver, raised as
+        :class:`~sim.errors.WorldError`) carries the recording up to the last
+        record before the fault as its ``recording`` attribute.
         """
         if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration >= 0):
             raise InvalidParameter(f"duration must be a non-negative number of seconds, got {duration!r}")
-        total = round(duration / self.config.ctrl_dt)
+        total = control_steps(duration, self.config.ctrl_dt)
         start = time.perf_counter()
         times, pos, cov, areas, nbs, alive = [], [], [], [], [], []
         first_event = len(self._fired)
@@ -619,34 +611,47 @@ class World:
             areas.append(a)
             nbs.append(nb)
 
+        def recording():
+            events = self.schedule.events
+            return Recording(
+                alive=np.array(alive[: len(times)]).reshape(-1, self.n) if events else None,
+                events=tuple(self._fired[first_event:]),
+                env=self.env,
+                radii=self.radii.copy(),
+                times=np.array(times),
+                positions=np.array(pos).reshape(-1, self.n, 2),
+                coverage=np.array(cov),
+                cell_areas=np.array(areas).reshape(-1, self.n),
+                neighbours=tuple(nbs),
+                max_coverage=float(max_coverage(self.env, self.radii[self.alive])),
+                warnings=self.warnings,
+                controller=repr(self.controller),
+                wall_seconds=time.perf_counter() - start,
+                sensing=self.config.sensing,
+                rays=self.config.rays if self.config.sensing == "rays" else 0,
+                sim_dt=self.config.sim_dt,
+                ctrl_dt=self.config.ctrl_dt,
+                seed=int(self.config.seed),
+            )
+
         record()
-        for s in range(1, total + 1):
-            self.step()
-            done = stop is not None and bool(stop(self))
-            if s % self.config.record_every == 0 or s == total or done:
-                record()
-            if progress is not None:
-                progress(s, total)
-            if done:
-                break
-        events = self.schedule.events
-        return Recording(
-            alive=np.array(alive).reshape(-1, self.n) if events else None,
-            events=tuple(self._fired[first_event:]),
-            env=self.env,
-            radii=self.radii.copy(),
-            times=np.array(times),
-            positions=np.array(pos).reshape(-1, self.n, 2),
-            coverage=np.array(cov),
-            cell_areas=np.array(areas).reshape(-1, self.n),
-            neighbours=tuple(nbs),
-            max_coverage=float(max_coverage(self.env, self.radii[self.alive])),
-            warnings=self.warnings,
-            controller=repr(self.controller),
-            wall_seconds=time.perf_counter() - start,
-            sensing=self.config.sensing,
-            rays=self.config.rays if self.config.sensing == "rays" else 0,
-            sim_dt=self.config.sim_dt,
-            ctrl_dt=self.config.ctrl_dt,
-            seed=int(self.config.seed),
-        )
+        try:
+            for s in range(1, total + 1):
+                self.step()
+                stopping = stop is not None and bool(stop(self))
+                if s % self.config.record_every == 0 or s == total or stopping:
+                    record()
+                if progress is not None:
+                    progress(s, total)
+                if stopping:
+                    break
+        except RunFailure as exc:
+            exc.recording = recording()
+            raise
+        except (ValueError, ArithmeticError) as exc:
+            # a solver that failed mid-run (a degenerate cell, an overflow): the input was accepted, so
+            # this is a run failure, and the recording up to the fault is kept
+            failure = WorldError(f"the run failed at t = {self.time:.6g} s: {type(exc).__name__}: {exc}")
+            failure.recording = recording()
+            raise failure from exc
+        return recording()

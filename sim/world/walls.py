@@ -14,7 +14,7 @@ What the walls stop (``contact``, :mod:`sim.world.robots`):
 
 * ``"point"``: the centre x_i, on A itself.  A move that ends just outside ∂A, past the wall it
   pressed on, is the contact's own penetration; the world's hold puts it back on ∂A as before
-  (:func:`sim.world.loop.hold_on_boundary`), and a move that leaves A any other way (through a
+  (:func:`hold_on_boundary`), and a move that leaves A any other way (through a
   thin obstacle, beyond the walls, through a pinch into another wedge) is clipped.
 * ``"body"``: the body sphere of radius ρ.  Its contacts are soft: a body pressed on a wall sinks in
   by about its speed times the contact's time constant.  The centre is kept in A eroded by
@@ -33,10 +33,11 @@ import numba
 import numpy as np
 
 from controllers.rollout import clip_step
-from sim.errors import InvalidEnvironment, WorldError
+from sim.errors import InvalidEnvironment, InvalidInput, WorldError
 from sim.geometry import Environment
+from sim.geometry.visibility import visibility
 
-__all__ = ["BODY_HOLD", "NEAR_TOL", "WallGuard", "near_walls"]
+__all__ = ["BODY_HOLD", "HOLD_SLACK", "NEAR_TOL", "WallGuard", "hold_on_boundary", "near_walls"]
 
 BODY_HOLD = 0.5
 """Fraction of the body radius ρ that the centre of a body robot keeps from ∂A (``contact = "body"``):
@@ -46,6 +47,54 @@ the contacts' soft penetration at the laws' speeds stays clear of it (at 0.2 dia
 NEAR_TOL = 1e-12
 """Times (diam(A) + the largest |coordinate|): a move that comes this close to an edge is clipped
 by :func:`controllers.rollout.clip_step`; any other move stays in A (it cannot cross ∂A)."""
+
+
+HOLD_SLACK = 1e-15
+"""Times (max |vertex coordinate| + diam(A)): the inward nudges :func:`hold_on_boundary` tries when the
+foot of the perpendicular rounds outside A; ten of them stay below the visibility sweep's on-∂A
+tolerance (1e-14 of the same scale), so the robot still senses itself on ∂A."""
+
+
+def hold_on_boundary(env: Environment, point) -> np.ndarray:
+    """The point of ∂A nearest to ``point`` (a point just outside A), as a point of A.
+
+    The foot of the perpendicular on the nearest edge; if round-off puts it a
+    hair outside A, or where the visibility sweep cannot resolve it (a foot
+    within round-off of an oblique edge, about 3 in 1000 on the catalogue's
+    zigzag), it is nudged inward along that edge's normal by at most ten
+    :data:`HOLD_SLACK` steps, so it stays on ∂A as the visibility sweep sees it.
+
+    Examples
+    --------
+    >>> env = Environment([(0, 0), (3, 0), (3, 1), (0, 1)])
+    >>> hold_on_boundary(env, (1.25, -0.001)).tolist()
+    [1.25, 0.0]
+    >>> hold_on_boundary(env, (3.002, 1.001)).tolist()  # past a corner: the corner
+    [3.0, 1.0]
+    """
+    p = np.asarray(point, dtype=float)
+    e = env.edges
+    a, ab = e[:, 0], e[:, 1] - e[:, 0]
+    t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.einsum("ij,ij->i", ab, ab), 0.0, 1.0)
+    feet = a + t[:, None] * ab
+    k = int(np.argmin(np.hypot(*(feet - p).T)))
+    q = feet[k]
+    inward = np.array([-ab[k, 1], ab[k, 0]]) / math.hypot(*ab[k])  # A lies left of every edge
+    step = HOLD_SLACK * (float(np.abs(env.vertices).max()) + env.diameter)
+    for m in range(11):
+        c = q + m * step * inward if m else q
+        if env.contains(c) and _sweepable(env, c):
+            return c
+    raise WorldError(f"no point of {env.name!r} within {10 * step:.3g} of the foot {q.tolist()} on ∂A")
+
+
+def _sweepable(env: Environment, point) -> bool:
+    """Whether the visibility sweep resolves ``point`` (a point of A on, or next to, ∂A)."""
+    try:
+        visibility(env, point)
+    except (InvalidInput, ZeroDivisionError):  # the sweep divides by zero one ulp from a pinch
+        return False
+    return True
 
 
 @numba.njit(cache=True)
@@ -137,7 +186,7 @@ class WallGuard:
         ρ, used when ``contact = "body"``.
     hold : callable
         ``hold(point) -> point of ∂A`` for a point robot a contact let pass ∂A
-        (:func:`sim.world.loop.hold_on_boundary`); may raise :class:`~sim.errors.WorldError`.
+        (:func:`hold_on_boundary`); may raise :class:`~sim.errors.WorldError`.
     """
 
     def __init__(self, env: Environment, contact: str, body_radius: float, hold):
