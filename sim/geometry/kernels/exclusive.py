@@ -29,21 +29,12 @@ from sim.geometry.kernels.clip import clip_ring_disc
 from sim.geometry.kernels.primitives import (
     circle_breaks_arc,
     circle_breaks_segment,
-    in_polygon,
+    in_visibility_disc,
     piece_frame,
-    push_angle,
+    segment_breaks_arc,
 )
 
 __all__ = ["exclusive_pieces", "uniform_exclusive_area"]
-
-
-@numba.njit(cache=True)
-def _in_disc(qx, qy, j, cx, cy, cr, V, vstart):
-    dx = qx - cx[j]
-    dy = qy - cy[j]
-    if dx * dx + dy * dy < cr[j] * cr[j]:
-        return in_polygon(qx, qy, V, vstart[j], vstart[j + 1])
-    return False
 
 
 @numba.njit(cache=True)
@@ -53,7 +44,7 @@ def _covered(qx, qy, ents, skip, below, cx, cy, cr, V, vstart):
         m = ents[q]
         if m == skip or m >= below:
             continue
-        if _in_disc(qx, qy, m, cx, cy, cr, V, vstart):
+        if in_visibility_disc(qx, qy, m, cx, cy, cr, V, vstart):
             return True
     return False
 
@@ -130,19 +121,9 @@ def _arc_breaks(ox, oy, r, t0, t1, curves, ents, cx, cy, cr, segs, seg_off, buf)
         m = ents[c]
         n = circle_breaks_arc(ox, oy, r, t0, t1, cx[m], cy[m], cr[m], buf, n)
         for s in range(seg_off[c], seg_off[c + 1]):
-            px = segs[s, 0, 0] - ox
-            py = segs[s, 0, 1] - oy
-            ex = segs[s, 1, 0] - segs[s, 0, 0]
-            ey = segs[s, 1, 1] - segs[s, 0, 1]
-            a = ex * ex + ey * ey
-            b = px * ex + py * ey
-            cc = px * px + py * py - r * r
-            disc = b * b - a * cc
-            if disc > 0.0 and a > 0.0:
-                sq = math.sqrt(disc)
-                for u in ((-b - sq) / a, (-b + sq) / a):
-                    if -EDGE_SLACK <= u <= 1.0 + EDGE_SLACK:
-                        n = push_angle(math.atan2(py + u * ey, px + u * ex), t0, t1, buf, n)
+            n = segment_breaks_arc(
+                ox, oy, r, t0, t1, segs[s, 0, 0], segs[s, 0, 1], segs[s, 1, 0], segs[s, 1, 1], buf, n
+            )
     return np.sort(buf[:n])
 
 
@@ -155,9 +136,9 @@ def _keep(lx, ly, rx, ry, j, d, nbs, cx, cy, cr, V, vstart):
     """
     if j == d:
         return not _covered(lx, ly, nbs, -1, cx.shape[0] + 1, cx, cy, cr, V, vstart)
-    if not _in_disc(rx, ry, d, cx, cy, cr, V, vstart):
+    if not in_visibility_disc(rx, ry, d, cx, cy, cr, V, vstart):
         return False
-    if not _in_disc(lx, ly, d, cx, cy, cr, V, vstart):
+    if not in_visibility_disc(lx, ly, d, cx, cy, cr, V, vstart):
         return False
     if _covered(rx, ry, nbs, j, cx.shape[0] + 1, cx, cy, cr, V, vstart):
         return False

@@ -23,7 +23,7 @@ from sim.geometry.kernels.primitives import (
     circle_breaks_arc,
     circle_breaks_segment,
     emit_piece,
-    in_polygon,
+    in_visibility_disc,
     piece_frame,
     reflex_reach,
     ring_breaks_arc,
@@ -35,21 +35,12 @@ __all__ = ["exposed_one", "uniform_gradient", "uniform_union_area"]
 
 
 @numba.njit(cache=True)
-def _in_disc(qx, qy, j, cx, cy, cr, V, vstart):
-    dx = qx - cx[j]
-    dy = qy - cy[j]
-    if dx * dx + dy * dy < cr[j] * cr[j]:
-        return in_polygon(qx, qy, V, vstart[j], vstart[j + 1])
-    return False
-
-
-@numba.njit(cache=True)
 def _covered_by(qx, qy, nbs, upto, cx, cy, cr, V, vstart):
     for q in range(nbs.shape[0]):
         j = nbs[q]
         if j >= upto:
             continue
-        if _in_disc(qx, qy, j, cx, cy, cr, V, vstart):
+        if in_visibility_disc(qx, qy, j, cx, cy, cr, V, vstart):
             return True
     return False
 

@@ -21,6 +21,7 @@ __all__ = [
     "circle_breaks_segment",
     "emit_piece",
     "in_polygon",
+    "in_visibility_disc",
     "line_breaks_arc",
     "line_breaks_segment",
     "piece_frame",
@@ -28,6 +29,7 @@ __all__ = [
     "reflex_reach",
     "ring_breaks_arc",
     "ring_breaks_segment",
+    "segment_breaks_arc",
     "segment_distance",
     "sort_head",
     "turn",
@@ -123,24 +125,41 @@ def push_angle(th, t0, t1, out, n):
 
 
 @numba.njit(cache=True)
+def segment_breaks_arc(ox, oy, r, t0, t1, ax, ay, bx, by, out, n):
+    """Append the angles in (t0, t1) at which the segment a→b meets the circle (o, r)."""
+    px = ax - ox
+    py = ay - oy
+    ex = bx - ax
+    ey = by - ay
+    a = ex * ex + ey * ey
+    b = px * ex + py * ey
+    c = px * px + py * py - r * r
+    disc = b * b - a * c
+    if disc > 0.0 and a > 0.0:
+        sq = math.sqrt(disc)
+        for u in ((-b - sq) / a, (-b + sq) / a):
+            if -EDGE_SLACK <= u <= 1.0 + EDGE_SLACK:
+                n = push_angle(math.atan2(py + u * ey, px + u * ex), t0, t1, out, n)
+    return n
+
+
+@numba.njit(cache=True)
 def ring_breaks_arc(ox, oy, r, t0, t1, V, s0, s1, out, n):
     k0 = s1 - 1
     for k in range(s0, s1):
-        px = V[k0, 0] - ox
-        py = V[k0, 1] - oy
-        ex = V[k, 0] - V[k0, 0]
-        ey = V[k, 1] - V[k0, 1]
-        a = ex * ex + ey * ey
-        b = px * ex + py * ey
-        c = px * px + py * py - r * r
-        disc = b * b - a * c
-        if disc > 0.0 and a > 0.0:
-            sq = math.sqrt(disc)
-            for u in ((-b - sq) / a, (-b + sq) / a):
-                if -EDGE_SLACK <= u <= 1.0 + EDGE_SLACK:
-                    n = push_angle(math.atan2(py + u * ey, px + u * ex), t0, t1, out, n)
+        n = segment_breaks_arc(ox, oy, r, t0, t1, V[k0, 0], V[k0, 1], V[k, 0], V[k, 1], out, n)
         k0 = k
     return n
+
+
+@numba.njit(cache=True)
+def in_visibility_disc(qx, qy, j, cx, cy, cr, V, vstart):
+    """Whether q is inside C_j: strictly inside robot j's disc and in its polygon ``V[vstart[j]:vstart[j+1]]``."""
+    dx = qx - cx[j]
+    dy = qy - cy[j]
+    if dx * dx + dy * dy < cr[j] * cr[j]:
+        return in_polygon(qx, qy, V, vstart[j], vstart[j + 1])
+    return False
 
 
 @numba.njit(cache=True)
