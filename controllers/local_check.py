@@ -90,6 +90,7 @@ __all__ = [
     "certified_step",
     "clip_to_view",
     "contribution",
+    "discs_within",
     "escape_direction",
     "known_discs",
     "must_wait",
@@ -236,6 +237,35 @@ class Neighbourhood:
         )
 
 
+def discs_within(
+    view: LocalView, reach: float, unlimited: bool, radius: float | None = None
+) -> tuple[float, np.ndarray, np.ndarray]:
+    """(r_i, the neighbours' radii, which neighbours' discs can meet B(x_i, r_i + reach)).
+
+    The disc of j meets B(x_i, r_i + reach) only if d_ij < r_i + r_j + reach (with ``reach`` the
+    longest step, also B(x_i + step, r_i)).  With ``unlimited`` every radius is R_∞ (eq. 34);
+    ``radius`` replaces r_i.
+
+    Examples
+    --------
+    >>> from controllers.base import local_view
+    >>> from sim.geometry import Environment
+    >>> env = Environment([(0, 0), (4, 0), (4, 1), (0, 1)])
+    >>> view = local_view(env, [(0.5, 0.5), (2.5, 0.5), (1.5, 0.5)], [0.6, 0.6, 1.5], 0)
+    >>> r_i, radii, meets = discs_within(view, 0.0, False)  # robot 1 hears robot 0 (2.0 <= 0.6 + 1.5)
+    >>> view.neighbour_ids, meets.tolist()  # but their discs (0.6 + 0.6) are apart
+    ((1, 2), [False, True])
+    """
+    r_i = radius if radius is not None else (view.r_inf if unlimited else view.radius)
+    n = len(view.neighbour_ids)
+    radii = np.full(n, view.r_inf) if unlimited else np.asarray(view.neighbour_radii, float)
+    if not n:
+        return r_i, radii, np.zeros(0, dtype=bool)
+    P = view.neighbour_positions
+    d = np.hypot(P[:, 0] - view.position[0], P[:, 1] - view.position[1])
+    return r_i, radii, d < r_i + radii + reach
+
+
 def neighbourhood(
     view: LocalView, reach: float, unlimited: bool, radius: float | None = None
 ) -> Neighbourhood:
@@ -243,14 +273,8 @@ def neighbourhood(
 
     With ``unlimited`` every radius is R_∞ (eq. 34); ``radius`` replaces r_i.
     """
-    r_i = radius if radius is not None else (view.r_inf if unlimited else view.radius)
-    n = len(view.neighbour_ids)
-    radii = np.full(n, view.r_inf) if unlimited else np.asarray(view.neighbour_radii, float)
-    near = []
-    if n:
-        P = view.neighbour_positions
-        d = np.hypot(P[:, 0] - view.position[0], P[:, 1] - view.position[1])
-        near = np.flatnonzero(d < r_i + radii + reach).tolist()
+    r_i, radii, meets = discs_within(view, reach, unlimited, radius)
+    near = np.flatnonzero(meets).tolist()
     members = sorted(
         [(view.neighbour_ids[k], view.neighbour_visibility[k], float(radii[k])) for k in near]
         + [(view.index, view.visibility, r_i)],

@@ -74,6 +74,7 @@ from controllers.local_check import (
     certified_step,
     clip_to_view,
     contribution,
+    discs_within,
     escape_direction,
     must_wait,
     neighbourhood,
@@ -234,18 +235,8 @@ def _members(view: LocalView, reach: float, unlimited: bool):
     Returns (the neighbours' indices into the view's lists, robot i's place ``me``, the
     visibilities and the radii of all of them); with ``unlimited`` every radius is R_∞.
     """
-    r_i = view.r_inf if unlimited else view.radius
-    n = len(view.neighbour_ids)
-    radii = np.full(n, view.r_inf) if unlimited else np.asarray(view.neighbour_radii, float)
-    meets = []
-    if n:
-        P = view.neighbour_positions
-        d = np.hypot(P[:, 0] - view.position[0], P[:, 1] - view.position[1])
-        # the disc of j meets B(x_i, r_i) or B(x_i + step, r_i) only if d_ij < r_i + r_j + |step|
-        limit = r_i + radii
-        if reach:
-            limit = limit + reach
-        meets = (d < limit).tolist()
+    r_i, radii, meets = discs_within(view, reach, unlimited)
+    meets = meets.tolist()
     near, vis, rads = [], [], []
     me = -1
     # neighbour_ids ascend (they come from np.flatnonzero): robot i goes before the first higher one
