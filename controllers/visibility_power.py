@@ -86,9 +86,8 @@ from sim.errors import InvalidParameter
 from sim.geometry.arcs import GAUSS16, arc_panels
 from sim.geometry.constants import FRONTIER, KINK_TURN, LENGTH_TOL
 from sim.geometry.environment import Environment
-from sim.geometry.kernels import uniform_gradient, uniform_union_area
-from sim.geometry.union import Density, Exposed, coverage, exposed_boundary, overlap_lists, pack
-from sim.geometry.visibility import visibility
+from sim.geometry.kernels import uniform_gradient
+from sim.geometry.union import Density, Exposed, exposed_boundary, pack
 
 __all__ = [
     "DEFAULT_TURN_RATE",
@@ -97,7 +96,6 @@ __all__ = [
     "frontier_term",
     "gradient",
     "local_gradient",
-    "local_step_gain",
     "project_at_boundary",
 ]
 
@@ -254,59 +252,6 @@ def _members(view: LocalView, reach: float, unlimited: bool):
         vis.append(view.visibility)
         rads.append(r_i)
     return near, me, vis, rads
-
-
-def _step_members(view: LocalView, reach: float, unlimited: bool):
-    """Robot i and the neighbours whose discs can meet C_i within ``reach`` of x_i, in index order.
-
-    Returns (positions, radii, visibilities, me): ``me`` is robot i's place in the lists.
-    """
-    near, me, vis, rads = _members(view, reach, unlimited)
-    pos = [view.neighbour_positions[k] for k in near]
-    pos.insert(me, view.position)
-    return np.array(pos, float).reshape(-1, 2), np.array(rads, float), vis, me
-
-
-def _union(env: Environment, pos, rads, vis, density, origin) -> float:
-    """H of the robots given (eq. 2), exact arcs; for uniform φ, Green's theorem about ``origin``."""
-    if density is not None:
-        return coverage(env, pos, rads, density, vis)
-    p = pack(vis, rads)
-    ptr, idx = overlap_lists(pos, rads)
-    area = uniform_union_area(
-        ptr, idx, p.cx, p.cy, p.cr, p.V, p.L, p.vstart, LENGTH_TOL * env.diameter, origin[0], origin[1]
-    )
-    return area / env.area
-
-
-def local_step_gain(env: Environment, view: LocalView, target, unlimited: bool = False) -> float:
-    """ΔH_i: the change of H when robot i alone moves to ``target`` and its neighbours stay put.
-
-    ΔH_i = H({i} ∪ N_i) at ``target`` − H({i} ∪ N_i) now, with N_i the robots of
-    B_c^i (eq. 12) whose discs can meet C_i at either position; it equals
-    |C_i(new) \\ ∪_j C_j| − |C_i(old) \\ ∪_j C_j| (φ-weighted), since the union of
-    the others does not change.  Exact: circles enter as arcs (Green's theorem).
-    ``target`` must lie in A; its visibility polygon is computed from the map.
-
-    Examples
-    --------
-    >>> from controllers.base import local_view
-    >>> env = Environment([(0, 0), (8, 0), (8, 4), (0, 4)])
-    >>> view = local_view(env, [(2.5, 2.0), (3.5, 2.0)], [1.0, 1.0], 0)
-    >>> lens = 2 * math.acos(0.5) - math.sqrt(0.75)  # the overlap of two unit discs 1 apart
-    >>> gain = local_step_gain(env, view, (1.5, 2.0))  # moving 1 away frees the lens
-    >>> abs(gain * env.area - lens) < 1e-12
-    True
-    """
-    target = np.asarray(env.check_inside(target, f"robot {view.index}: step target"), float)
-    reach = float(np.hypot(*(target - view.position)))
-    pos, rads, vis, me = _step_members(view, reach, unlimited)
-    old = _union(env, pos, rads, vis, view.density, view.position)
-    pos[me] = target
-    vis = list(vis)
-    vis[me] = visibility(env, target)
-    new = _union(env, pos, rads, vis, view.density, view.position)
-    return new - old
 
 
 @dataclass(frozen=True)

@@ -22,11 +22,12 @@ import controllers
 from controllers.base import local_view, local_views, view_reach
 from controllers.local_check import priority, round_off, step_cap
 from controllers.rollout import rollout
-from controllers.visibility_power import VisibilityPowerController, local_step_gain
+from controllers.visibility_power import VisibilityPowerController
 from sim.experiments.scenario import parse_scenario
 from sim.geometry.environment import Environment
 from sim.geometry.union import coverage, effective_radii, gaussian_mixture
 from tests.support.catalogue import environment
+from tests.support.map_step import local_step_gain
 from tests.support.oracle import circle_polygon_area
 from tests.support.oracle import visibility_polygon as oracle_vp
 from tests.support.robots import random_configuration
