@@ -29,6 +29,7 @@ from sim.geometry.visibility import Visibility, visibility
 __all__ = [
     "Controller",
     "LocalView",
+    "announced",
     "check_gains",
     "check_map_law",
     "check_view",
@@ -96,6 +97,13 @@ class LocalView:
         The radius of the robot's body: how close its centre can come to ∂A (0 for a
         point robot, as in the paper).  A law that plans exact steps keeps its centre
         this far from the walls, where contact would move it off the plan.
+    neighbour_free : tuple of bool
+        What each neighbour announced in this period's second message round
+        (:func:`announced`): ``True`` for a neighbour whose law declared itself free to
+        move (the escape of :mod:`controllers.local_check`).  Empty when the law
+        announces nothing.
+    free : bool
+        What the robot itself announced in that round (``False`` without one).
 
     Whether x_i lies on ∂A, and the tangent there (eqs. 30-31), is read from
     the robot's own visibility polygon: a robot on ∂A is a vertex of VP_i,
@@ -118,6 +126,8 @@ class LocalView:
     clock: int | None = None
     reach: float = 0.0
     clearance: float = 0.0
+    neighbour_free: tuple = ()
+    free: bool = False
 
 
 class Controller(Protocol):
@@ -260,6 +270,40 @@ def local_views(
         _view(env, x, r, i, idx[ptr[i] : ptr[i + 1]], density, vis, *extra, radii=radii)
         for i in range(len(x))
     ]
+
+
+def announced(controller, views: Sequence[LocalView]) -> list[LocalView]:
+    """The views after a second message round: each robot broadcasts ``controller.announce(view)``.
+
+    A law that needs to know what its neighbours will do this period (beyond what they
+    sense) states it by a method ``announce(view) -> bool``, a pure function of the
+    robot's own view; every robot then receives its neighbours' answers in
+    ``neighbour_free`` (and its own in ``free``).  Views are matched by ``index``, so they may carry the robots'
+    own ids.  A law without ``announce`` gets the views unchanged.
+
+    Examples
+    --------
+    >>> class Odd:
+    ...     def announce(self, view):
+    ...         return view.index % 2 == 1
+    >>> env = Environment([(0, 0), (4, 0), (4, 4), (0, 4)])
+    >>> views = announced(Odd(), local_views(env, [(1, 1), (1.5, 1), (2, 1)], [0.5, 0.5, 0.5]))
+    >>> views[0].neighbour_ids, views[0].neighbour_free
+    ((1, 2), (True, False))
+    """
+    announce = getattr(controller, "announce", None)
+    if announce is None:
+        return list(views)
+    said = {v.index: bool(announce(v)) for v in views}
+    return [_heard(v, tuple(said[j] for j in v.neighbour_ids), said[v.index]) for v in views]
+
+
+def _heard(view: LocalView, neighbour_free: tuple, free: bool) -> LocalView:
+    """``view`` with the second round's messages: a copy with the two fields set (they need no
+    checks), made directly, since :func:`dataclasses.replace` costs six times as much here."""
+    out = object.__new__(LocalView)
+    out.__dict__.update(view.__dict__, neighbour_free=neighbour_free, free=free)
+    return out
 
 
 def view_reach(controller, period: float, r_max: float) -> float:

@@ -56,8 +56,26 @@ discs).  Then H(X) = |U|, and after any move of robot i alone, H(X') = |U ∪ C_
 telescoping gives H(X') ≥ H(X) with movers far apart).  Its gradient
 (eq. 29) is zero, so the paper's law would leave it idle for as long as its
 neighbours stay.  Instead it moves, using only its view, toward the uncovered
-area it would cover with a larger sensor (:func:`escape_velocity`), until
-X_i > 0; from then on the paper's law (and the certified check) takes over.
+area it sees (:func:`escape_direction`), until X_i > 0; from then on the
+paper's law (and the certified check) takes over.
+
+Free robots.  Taking turns, a robot that contributes nothing would still wait
+for its turn, and make its neighbours wait for it.  A robot whose disc lies
+inside the union of the discs of its neighbours of *higher priority* is free
+in that period (:func:`covered_from_above`): the free robots E of a period lie,
+all together, inside the union of the others' discs N, so H(X) = |∪_N C| and
+H(X') ≥ |∪_N C'| whatever the free ones do.  A free robot moves at once, with
+no turn and no check; the others take turns among themselves and certify
+their steps against the discs of the robots that are not free.  For that they
+must know who is free: each robot announces it in a second message round
+(:func:`controllers.base.announced`), a bit computed from its own view.
+
+Exploring (``escape`` with the line search).  A robot that the law leaves
+still (no certified step along its gradient, the best safe direction or the
+kink) tries the escape direction too, and takes that step only when the
+certified bound of its contribution *rises* by more than round-off: such a
+step raises H, so a swarm cannot wander for ever at constant H, and a robot at
+a true local maximum of its certified contribution stays.
 """
 
 from __future__ import annotations
@@ -66,11 +84,12 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from controllers.base import LocalView
 from sim.geometry.constants import FRONTIER
-from sim.geometry.kernels import in_polygon
+from sim.geometry.kernels import in_polygon, uncovered_probe
 from sim.geometry.union import Packed, pack
 from sim.geometry.visibility import Visibility
 from sim.geometry.visibility_bound import (
@@ -79,17 +98,19 @@ from sim.geometry.visibility_bound import (
     exclusive_area,
     exclusive_boundary,
     exit_parameter,
+    nearest_boundary_point,
+    pieces_centroid,
     ring_arrays,
 )
 
 __all__ = [
-    "ESCAPE_LADDER",
     "ROUND_OFF",
     "Neighbourhood",
     "ascent_direction",
     "certified_step",
     "clip_to_view",
     "contribution",
+    "covered_from_above",
     "discs_within",
     "escape_direction",
     "known_discs",
@@ -101,9 +122,6 @@ __all__ = [
     "step_cap",
     "surely_idle",
 ]
-
-ESCAPE_LADDER = 2.0
-"""An idle robot looks for uncovered area with a sensor of radius r_i·2, r_i·4, ..., up to R_∞."""
 
 ROUND_OFF = 1e-13
 """Times diam(A)²/|A|: the round-off of an exclusive area (a Green's-theorem sum of O(100) terms with
@@ -118,6 +136,8 @@ _GOLDEN, _MIX0, _SEED = (
     np.uint64(0x632BE59BD9B4E019),
 )
 _MIX1, _MIX2 = np.uint64(0xBF58476D1CE4E5B9), np.uint64(0x94D049BB133111EB)
+_GOLDEN_INT, _MIX0_INT, _SEED_INT = 0x9E3779B97F4A7C15, 0xD1B54A32D192ED03, 0x632BE59BD9B4E019
+_MIX1_INT, _MIX2_INT, _MASK = 0xBF58476D1CE4E5B9, 0x94D049BB133111EB, (1 << 64) - 1
 
 
 def step_cap(period: float, max_speed: float, max_step: float, radius):
@@ -130,11 +150,9 @@ def step_cap(period: float, max_speed: float, max_step: float, radius):
     >>> step_cap(0.1, 0.3, 0.25, 1.0), step_cap(0.1, math.inf, 0.25, 1.0)
     (0.03, 0.25)
     """
-    return (
-        np.minimum(period * max_speed, max_step * radius)
-        if np.ndim(radius)
-        else min(period * max_speed, max_step * radius)
-    )
+    if isinstance(radius, np.ndarray):
+        return np.minimum(period * max_speed, max_step * radius)
+    return min(period * max_speed, max_step * radius)
 
 
 def priority(index, clock: int):
@@ -146,12 +164,26 @@ def priority(index, clock: int):
     --------
     >>> bool(priority(3, 7) == priority(3, 7)), bool(priority(3, 7) == priority(3, 8))
     (True, False)
+    >>> bool(priority(np.array([3, 4]), 7)[0] == priority(3, 7))
+    True
     """
-    with np.errstate(over="ignore"):
-        z = np.uint64(clock) * _GOLDEN + np.asarray(index, dtype=np.uint64) * _MIX0 + _SEED
+    if np.ndim(index) == 0:
+        z = (int(clock) * _GOLDEN_INT + int(index) * _MIX0_INT + _SEED_INT) & _MASK
+        z = ((z ^ (z >> 30)) * _MIX1_INT) & _MASK
+        z = ((z ^ (z >> 27)) * _MIX2_INT) & _MASK
+        return np.uint64(z ^ (z >> 31))
+    return _priorities(np.asarray(index, dtype=np.uint64).reshape(-1), np.uint64(clock))
+
+
+@numba.njit(cache=True)
+def _priorities(index, clock):
+    out = np.empty(index.shape[0], dtype=np.uint64)
+    for k in range(index.shape[0]):
+        z = clock * _GOLDEN + index[k] * _MIX0 + _SEED
         z = (z ^ (z >> np.uint64(30))) * _MIX1
         z = (z ^ (z >> np.uint64(27))) * _MIX2
-        return z ^ (z >> np.uint64(31))
+        out[k] = z ^ (z >> np.uint64(31))
+    return out
 
 
 def must_wait(
@@ -160,26 +192,110 @@ def must_wait(
     """Does a neighbour of higher priority possibly move within reach of robot i this period?
 
     Conflict: ‖x_i − x_j‖ < r_i + r_j + S(r_i) + S(r_j), with ``cap`` = S; ``radii`` are
-    the neighbours' (as the law treats them).  Ties of π go to the higher index.  With
-    ``idle_stays`` (no escape), a neighbour whose disc lies inside the union of the discs
-    robot i knows contributes nothing, so its gradient is zero and it will not move
-    (:func:`surely_idle`): it does not make robot i wait.
+    the neighbours' (as the law treats them).  Ties of π go to the higher index.  A
+    neighbour that announced itself free (:func:`covered_from_above`) never makes robot i
+    wait: robot i leaves it out of its check.  With ``idle_stays`` (no escape), a neighbour
+    whose disc lies inside the union of the discs robot i knows contributes nothing, so
+    its gradient is zero and it will not move (:func:`surely_idle`): it does not make
+    robot i wait either.
     """
-    n = len(view.neighbour_ids)
-    if n == 0:
+    if not view.neighbour_ids:
         return False
-    P = view.neighbour_positions
-    d = np.hypot(P[:, 0] - view.position[0], P[:, 1] - view.position[1])
-    near = np.flatnonzero(d < radius + radii + cap(radius) + cap(radii))
-    if len(near) == 0:
-        return False
-    ids = np.asarray(view.neighbour_ids)[near]
-    mine, theirs = priority(view.index, view.clock), priority(ids, view.clock)
-    above = near[(theirs > mine) | ((theirs == mine) & (ids > view.index))]
+    skip = np.asarray(view.neighbour_free, dtype=np.bool_) if view.neighbour_free else _none_free(view)
+    above = _above_within(view, radius + cap(radius), np.asarray(radii + cap(radii), float), skip)
     if len(above) == 0 or not idle_stays:
         return len(above) > 0
     known = known_discs(view, radius, radii)
     return not all(surely_idle(known, k + 1, 0.5 * view.r_inf) for k in above)
+
+
+def _none_free(view: LocalView) -> np.ndarray:
+    return np.zeros(len(view.neighbour_ids), dtype=np.bool_)
+
+
+def _above_within(view: LocalView, reach: float, reaches: np.ndarray, skip: np.ndarray) -> np.ndarray:
+    """The neighbours k (not ``skip``) with ‖x_k − x_i‖ < reach + reaches[k] and π(k) above π(i), ascending."""
+    return _above_kernel(
+        view.position[0],
+        view.position[1],
+        view.neighbour_positions,
+        reach,
+        reaches,
+        np.asarray(view.neighbour_ids, dtype=np.int64),
+        view.index,
+        view.clock,
+        skip,
+    )
+
+
+@numba.njit(cache=True)
+def _above_kernel(px, py, P, reach, reaches, ids, index, clock, skip):
+    mine = _priorities(np.array([index], dtype=np.uint64), np.uint64(clock))[0]
+    theirs = _priorities(ids.astype(np.uint64), np.uint64(clock))
+    out = np.empty(ids.shape[0], dtype=np.int64)
+    m = 0
+    for k in range(ids.shape[0]):
+        if skip[k]:
+            continue
+        dx = P[k, 0] - px
+        dy = P[k, 1] - py
+        if math.sqrt(dx * dx + dy * dy) < reach + reaches[k]:
+            if theirs[k] > mine or (theirs[k] == mine and ids[k] > index):
+                out[m] = k
+                m += 1
+    return out[:m]
+
+
+def covered_from_above(view: LocalView, radius: float, radii: np.ndarray) -> bool:
+    """Is robot i free this period: does its disc lie inside the union of the discs of higher priority?
+
+    Higher priority is π(j, k) > π(i, k) (:func:`priority`; ties to the higher index), among
+    the neighbours whose discs meet C_i (‖x_j − x_i‖ < r_i + r_j: robot i hears them all,
+    eq. 12); ``radii`` are the neighbours' as the law treats them.  Write E for the robots
+    free in a period and N for the rest.  Then ∪_E C ⊆ ∪_N C: the free robot of highest
+    priority is covered by robots of higher priority, none of them free, and each free robot
+    below it by robots of higher priority, each free and so covered by N, or in N.  Hence
+    H(X) = |∪_N C| whatever the free robots do, and H(X') ≥ |∪_N C'|: the free robots may
+    move anywhere, all at once, as long as the others take turns and certify their steps
+    among themselves, leaving the free ones out (:func:`must_wait`, ``skip_free`` of
+    :func:`neighbourhood`).  Robot i announces the answer to its neighbours
+    (:func:`controllers.base.announced`): everyone must agree on E.
+
+    A disc with a point that no such disc covers is not inside their union: x_i and eight
+    points near its rim are tried first (a point on a boundary may count as uncovered, which
+    only ever keeps a robot from being free), which settles most cases without the area.
+    """
+    if not view.neighbour_ids or view.clock is None:
+        return False
+    k = _above_within(view, radius, np.asarray(radii, float), _none_free(view))
+    if not _centre_covered(view, k, radii):
+        return False
+    discs = pack([view.visibility, *(view.neighbour_visibility[j] for j in k)], [radius, *radii[k].tolist()])
+    probes = view.position + 0.99 * radius * _PROBE_DIRECTIONS
+    if uncovered_probe(probes, discs.cx, discs.cy, discs.cr, discs.V, discs.vstart):
+        return False
+    return exclusive_area(discs, 0, np.arange(1, len(k) + 1), 0.5 * view.r_inf, None)[1] == 0
+
+
+def _centre_covered(view: LocalView, ks: np.ndarray, radii: np.ndarray) -> bool:
+    """Is x_i inside the disc C_k of one of the neighbours ``ks``?  (Even-odd on VP_k: a point on its
+    boundary may count as outside, which only ever keeps a robot from being free.)"""
+    x, y = view.position
+    P = view.neighbour_positions
+    for k in ks:
+        v = view.neighbour_visibility[k].vertices
+        if math.hypot(P[k, 0] - x, P[k, 1] - y) < radii[k] and in_polygon(x, y, v, 0, len(v)):
+            return True
+    return False
+
+
+_PROBE_DIRECTIONS = np.column_stack(
+    [
+        np.cos(np.linspace(0.0, 2.0 * math.pi, 8, endpoint=False)),
+        np.sin(np.linspace(0.0, 2.0 * math.pi, 8, endpoint=False)),
+    ]
+)
+"""Eight unit directions: robot i tries x_i + 0.99·r_i·d before the area (:func:`covered_from_above`)."""
 
 
 def known_discs(view: LocalView, radius: float, radii: np.ndarray) -> Packed:
@@ -267,13 +383,25 @@ def discs_within(
 
 
 def neighbourhood(
-    view: LocalView, reach: float, unlimited: bool, radius: float | None = None
+    view: LocalView,
+    reach: float,
+    unlimited: bool,
+    radius: float | None = None,
+    skip_free: bool = False,
+    within: float = math.inf,
 ) -> Neighbourhood:
     """The neighbours whose discs can meet B(x_i, r_i + reach), and robot i's own disc, packed.
 
-    With ``unlimited`` every radius is R_∞ (eq. 34); ``radius`` replaces r_i.
+    With ``unlimited`` every radius is R_∞ (eq. 34); ``radius`` replaces r_i.  With
+    ``skip_free`` the neighbours that announced themselves free (:func:`covered_from_above`)
+    are left out, and only those at most ``within`` from x_i are kept.
     """
     r_i, radii, meets = discs_within(view, reach, unlimited, radius)
+    if skip_free and view.neighbour_free:
+        meets = meets & ~np.asarray(view.neighbour_free, dtype=bool)
+    if within < math.inf and len(meets):
+        P = view.neighbour_positions
+        meets = meets & (np.hypot(P[:, 0] - view.position[0], P[:, 1] - view.position[1]) <= within)
     near = np.flatnonzero(meets).tolist()
     members = sorted(
         [(view.neighbour_ids[k], view.neighbour_visibility[k], float(radii[k])) for k in near]
@@ -354,8 +482,12 @@ def round_off(view: LocalView) -> float:
     return ROUND_OFF * diam * diam / view.area
 
 
-def certified_step(view: LocalView, u: np.ndarray, hood: Neighbourhood, old: float, max_halvings: int):
+def certified_step(
+    view: LocalView, u: np.ndarray, hood: Neighbourhood, old: float, max_halvings: int, strict: bool = False
+):
     """(the velocity of the longest step x → x + τ·u/2^k whose certified ΔH_i ≥ 0, or None; last try).
+
+    With ``strict`` the certified ΔH_i must exceed round-off (:func:`round_off`) instead.
 
     ``old`` is X_i now.  ``last`` is (target, VP_x(target)) of the shortest step tried, or None.
     The returned velocity is u/2^k itself when its step x + τ·u/2^k stays in VP(x) (so the
@@ -373,65 +505,41 @@ def certified_step(view: LocalView, u: np.ndarray, hood: Neighbourhood, old: flo
         if found is not None:
             y, vis = found
             new, _ = contribution(view, hood, hood.with_own(vis))
-            if new >= old - round_off(view):
+            if (new > old + round_off(view)) if strict else (new >= old - round_off(view)):
                 return (v if np.array_equal(y, x + step) else (y - x) / view.period), None
             last = (y, vis)
         v = 0.5 * v
     return None, last
 
 
-def _nearest_on_pieces(
-    x: np.ndarray, segs: np.ndarray, arcs: np.ndarray, packed: Packed
-) -> np.ndarray | None:
-    """The point nearest to x on the segments and arcs (rows: circle, θ0, θ1, sign) of a boundary."""
-    best, point = math.inf, None
-    for a, b in segs:
-        d = b - a
-        ll = float(d @ d)
-        t = 0.0 if ll == 0.0 else min(1.0, max(0.0, float((x - a) @ d) / ll))
-        q = a + t * d
-        if math.hypot(*(q - x)) < best:
-            best, point = math.hypot(*(q - x)), q
-    for j, t0, t1, _sign in arcs:
-        c = np.array([packed.cx[int(j)], packed.cy[int(j)]])
-        r = packed.cr[int(j)]
-        th = math.atan2(x[1] - c[1], x[0] - c[0])
-        # the angle of x about c, brought into [t0, t0 + 2π), clamped to the arc (or its nearer end)
-        th = t0 + (th - t0) % (2.0 * math.pi)
-        if th > t1:
-            th = t1 if th - t1 < t0 + 2.0 * math.pi - th else t0
-        q = c + r * np.array([math.cos(th), math.sin(th)])
-        if math.hypot(*(q - x)) < best:
-            best, point = math.hypot(*(q - x)), q
-    return point
-
-
 def escape_direction(view: LocalView, unlimited: bool) -> np.ndarray:
-    """Where a robot that contributes nothing (X_i = 0) goes: straight to the nearest uncovered point it sees.
+    """Where a robot that contributes nothing (X_i = 0) goes: straight to the centroid of the uncovered area it sees.
 
-    The robot tries sensors of radius ρ = r_i·2, r_i·4, ..., R_∞ (:data:`ESCAPE_LADDER`) until
-    the disc C_i(ρ) sticks out of U; the nearest point of C_i(ρ) \\ U lies on that region's
-    boundary (:func:`sim.geometry.visibility_bound.exclusive_pieces`) and in VP_i, so the
-    straight way to it stays in A.  Returns the unit direction scaled to 2ρ, the pull of half a
-    disc of radius ρ standing out on the covered area (so the law's gain, in 1/s, gives it a
-    speed), or 0 if the
-    robot sees no uncovered point.  Any direction is safe (module notes); this one only
-    decides where the robot goes.
+    The uncovered area it sees is VP_i \\ U, with U the discs of the neighbours inside its
+    communication disc (eq. 12, radius r_i + R_max: what it hears under Assumption 2, and no
+    farther, so that the answer is the same however far the view reaches), as a sensor of
+    radius R_∞ would find it (:func:`sim.geometry.visibility_bound.exclusive_centroid`).  Its
+    centroid weighs every uncovered part by its area, so a robot leaving a crowd heads for the
+    open corridor rather than the nearest pocket a neighbour half covers.  When the centroid
+    lies behind a wall (the region need not be convex), the robot aims at the point of the
+    region's boundary nearest to it instead, which it sees (the region lies in VP_i).  The
+    direction is scaled to 4·r_i (the law's gain, in 1/s, makes it a speed); with nothing uncovered in sight
+    the robot heads beside the reflex vertex of its longest frontier, to look behind it
+    (:func:`_beside_a_frontier`), and with no frontier either it stays (0).  Any direction is
+    safe (module notes); this one only decides where the robot goes.
     """
     x = view.position
-    rho = view.radius if not unlimited else view.r_inf
-    while True:
-        rho = min(ESCAPE_LADDER * rho, view.r_inf)
-        hood = neighbourhood(view, 0.0, unlimited, radius=rho)
-        segs, arcs = exclusive_boundary(hood.packed, hood.me, hood.others, hood.scale)
-        if len(segs) or len(arcs) or rho >= view.r_inf:
-            break
-    q = _nearest_on_pieces(x, segs, arcs, hood.packed)
-    if q is None:
+    r_i = view.r_inf if unlimited else view.radius
+    hood = neighbourhood(view, 0.0, unlimited, radius=view.r_inf, within=r_i + view.r_max)
+    segs, arcs = exclusive_boundary(hood.packed, hood.me, hood.others, hood.scale)
+    _area, q = pieces_centroid(hood.packed, segs, arcs, x)
+    if q is not None and exit_parameter(view.visibility.vertices, x[0], x[1], *(q - x)) < 1.0:
+        q = nearest_boundary_point(hood.packed, segs, arcs, q)
+    if q is None or not math.hypot(*(q - x)) > 0:
         q = _beside_a_frontier(view)
     if q is None or not math.hypot(*(q - x)) > 0:
         return np.zeros(2)
-    return (q - x) / math.hypot(*(q - x)) * (2.0 * rho)
+    return (q - x) / math.hypot(*(q - x)) * (4.0 * r_i)
 
 
 def _beside_a_frontier(view: LocalView) -> np.ndarray | None:

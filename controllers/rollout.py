@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from controllers.base import effective_radii, local_views, validate_robots, view_reach
+from controllers.base import announced, effective_radii, local_views, validate_robots, view_reach
 from controllers.events import FAIL, RobotEvent, Schedule
 from sim.errors import InvalidParameter
 from sim.geometry.environment import Environment
@@ -225,7 +225,9 @@ def rollout(
     hs = [coverage(env, x, r, density, vis)]
     reach = view_reach(controller, dt, float(effective_radii(env, r).max()))
     for k in range(steps):
-        views = local_views(env, x, r, density, visibilities=vis, period=dt, clock=k, reach=reach)
+        views = announced(
+            controller, local_views(env, x, r, density, visibilities=vis, period=dt, clock=k, reach=reach)
+        )
         u = np.array([controller(v) for v in views]).reshape(-1, 2)
         step = dt * u
         x = np.array([clip_step(env, xi, si) for xi, si in zip(x, step, strict=True)])
@@ -271,6 +273,7 @@ def _rollout_events(env, x, r, controller, steps, dt, density, schedule: Schedul
                 )
                 for i, v in zip(live, views, strict=True)
             ]
+            views = announced(controller, views)
             x = x.copy()
             for i, v in zip(live, views, strict=True):
                 u = np.asarray(controller(v), dtype=float).reshape(2)

@@ -74,6 +74,7 @@ from controllers.local_check import (
     certified_step,
     clip_to_view,
     contribution,
+    covered_from_above,
     discs_within,
     escape_direction,
     must_wait,
@@ -491,6 +492,28 @@ class VisibilityPowerController:
             return v  # no period, no step to stop in VP_i: the caller moves the robot
         return (clip_to_view(view, view.period * v) - view.position) / view.period
 
+    def announce(self, view: LocalView) -> bool:
+        """Robot i's message in the second round (:func:`controllers.base.announced`): is it free this period?
+
+        Free means covered from above (:func:`controllers.local_check.covered_from_above`);
+        only with ``escape``, ``line_search`` and ``take_turns``, the laws whose robots take turns.
+        """
+        if not (self.escape and self.line_search and self.take_turns) or view.clock is None:
+            return False
+        r_i = view.r_inf if self.unlimited else view.radius
+        radii = np.full(len(view.neighbour_ids), view.r_inf) if self.unlimited else view.neighbour_radii
+        return covered_from_above(view, r_i, np.asarray(radii, float))
+
+    def _free(self, view: LocalView) -> bool:
+        """Does robot i move freely this period?  Only if it said so in the second round, so that its
+        neighbours heard it (``view.free``, set by :func:`controllers.base.announced`)."""
+        return view.free and self.escape and self.take_turns
+
+    def _escape_free(self, view: LocalView, speed: float) -> np.ndarray:
+        """A free robot's move: the escape direction at the step cap, stopped in VP_i; no check is needed."""
+        v = scaled_to(limit_speed(escape_direction(view, self.unlimited), self.gain, self.max_speed), speed)
+        return (clip_to_view(view, view.period * v) - view.position) / view.period
+
     def _checked(self, view: LocalView) -> np.ndarray:
         """Turn-taking, escape and the certified step (:mod:`controllers.local_check`)."""
         self._require(view)
@@ -498,22 +521,35 @@ class VisibilityPowerController:
         period = view.period
         cap = functools.partial(step_cap, period, self.max_speed, self.max_step)
         radii = np.full(len(view.neighbour_ids), view.r_inf) if self.unlimited else view.neighbour_radii
-        if self.take_turns and must_wait(view, r_i, np.asarray(radii, float), cap, not self.escape):
+        radii = np.asarray(radii, float)
+        longest = cap(r_i)
+        speed = longest / period
+        if self._free(view):
+            return self._escape_free(view, speed)
+        if self.take_turns and must_wait(view, r_i, radii, cap, not self.escape):
             return np.zeros(2)
-        hood = neighbourhood(view, cap(r_i), self.unlimited)
+        hood = neighbourhood(view, longest, self.unlimited, skip_free=True)
         g, reach = self._hood_gradient(view, hood)
-        speed = cap(r_i) / period
         u = scaled_to(self._command(view, g, reach), speed)
         if not np.any(u) or _negligible(g, view):
             # a round-off gradient (a disc inside U) is no reason to move: a waiting neighbour
             # counted on this robot standing still (controllers.local_check.surely_idle)
-            return self._escape(view, hood, speed)
+            found = self._escape(view, hood, speed)
+        else:
+            found = self._certified_ascent(view, hood, g, u, reach, speed)
+        if found is None or not np.any(found):
+            found = self._explore(view, hood, speed) if self.escape else None
+        return np.zeros(2) if found is None else found
+
+    def _certified_ascent(self, view: LocalView, hood, g, u, reach, speed):
+        """The certified step along u = the law's command, else along the best safe direction, else along
+        the kink it sits on (``slide``); None if none of them can be certified."""
         old, _ = contribution(view, hood)
         found, last = certified_step(view, u, hood, old, self.max_halvings)
         if found is None:
             found = self._safe_ascent(view, g, reach, hood, old, speed)
         if found is not None or not self.slide or last is None:
-            return np.zeros(2) if found is None else found
+            return found
         # Every step along u, down to the shortest, crossed a kink of H beyond which the bound falls.
         # H is continuous, so across the kink only the normal part of its gradient jumps: the
         # jump g' - g, with g' the gradient at the shortest rejected step, is normal to the kink,
@@ -524,13 +560,28 @@ class VisibilityPowerController:
         jump = g_far - g
         size = math.hypot(*jump)
         if not size > 1e-12 * max(math.hypot(*g), math.hypot(*g_far)):
-            return np.zeros(2)
+            return None
         n = jump / size
         u = scaled_to(self._command(view, g - (g @ n) * n, reach), speed)
         if not np.any(u):
-            return u
+            return None
         found, _ = certified_step(view, u, hood, old, self.max_halvings)
-        return np.zeros(2) if found is None else found
+        return found
+
+    def _explore(self, view: LocalView, hood, speed: float):
+        """With escape: a robot the law leaves still heads for the uncovered area it sees, if that gains.
+
+        The direction of :func:`controllers.local_check.escape_direction`, taken only when the
+        certified bound of robot i's contribution *rises* by more than round-off
+        (``strict``), so that such moves raise H and end (H is bounded), and a robot at a true
+        local maximum stays.
+        """
+        v = scaled_to(limit_speed(escape_direction(view, self.unlimited), self.gain, self.max_speed), speed)
+        if not np.any(v):
+            return None
+        old, _ = contribution(view, hood)
+        found, _ = certified_step(view, v, hood, old, self.max_halvings, strict=True)
+        return found
 
 
 def gradient(env: Environment, positions, radii, density: Density | None = None) -> np.ndarray:

@@ -36,7 +36,7 @@ import time
 
 import numpy as np
 
-from controllers.base import effective_radii, local_views, view_reach
+from controllers.base import announced, effective_radii, local_views, view_reach
 from sim.envs.observation import SPEED_FRACTION, Layout, encode
 from sim.errors import InvalidInput, InvalidParameter, WorldError
 from sim.experiments import Scenario, build_world, load_scenario
@@ -260,11 +260,16 @@ class CoverageEngine:
                     reach,
                     clearance,
                 )
-                for i, v in zip(live, views, strict=True):
-                    nb = tuple(int(live[j]) for j in v.neighbour_ids)
-                    self._views[i] = (
-                        v if len(live) == self.n else dataclasses.replace(v, index=int(i), neighbour_ids=nb)
-                    )
+                if len(live) < self.n:
+                    views = [
+                        dataclasses.replace(
+                            v, index=int(i), neighbour_ids=tuple(int(live[j]) for j in v.neighbour_ids)
+                        )
+                        for i, v in zip(live, views, strict=True)
+                    ]
+                # and the law's second message round, as World.step serves it
+                for i, v in zip(live, announced(self.law, views), strict=True):
+                    self._views[i] = v
         return self._views
 
     def observations(self) -> dict:

@@ -14,6 +14,7 @@ than ``wall_*``).  Nothing here is a test.  The rendering suite belongs to
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 import os
 import platform
@@ -23,7 +24,7 @@ import time
 import numpy as np
 
 import controllers
-from controllers.base import local_views, view_reach
+from controllers.base import announced, local_views, view_reach
 from controllers.visibility_power import VisibilityPowerController
 from sim.errors import InvalidParameter
 from sim.experiments.wallbench import bench_walls
@@ -192,13 +193,18 @@ def bench_control(repeats: int = 10) -> list[dict]:
         for what, law in laws.items():
             reach = view_reach(law, 0.05, float(np.max(r)))
 
-            def step(env=env, x=x, r=r, law=law, reach=reach):
+            clocks = itertools.count()
+
+            def step(env=env, x=x, r=r, law=law, reach=reach, clocks=clocks):
                 # one visibility polygon per robot per step, shared by the cells and the views,
-                # as the world loop does
+                # as the world loop does; each repeat a new period of the shared clock, since
+                # who waits for a turn (and so what the check costs) changes with it
                 vis = [visibility(env, p) for p in x]
                 cells(env, x, r, vis)
-                views = local_views(env, x, r, visibilities=vis, period=0.05, clock=0, reach=reach)
-                return [law(v) for v in views]
+                clock = next(clocks)
+                views = local_views(env, x, r, visibilities=vis, period=0.05, clock=clock, reach=reach)
+                # and the second message round, for a law that announces (controllers.base.announced)
+                return [law(v) for v in announced(law, views)]
 
             wall, cpu = _both(step, repeats)
             plain = cpu if plain is None else plain

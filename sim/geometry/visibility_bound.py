@@ -41,7 +41,14 @@ import numpy as np
 from sim.errors import InvalidInput
 from sim.geometry.constants import FRONTIER, LENGTH_TOL
 from sim.geometry.densities import Density, arcs_integral, segments_integral
-from sim.geometry.kernels import exclusive_pieces, in_closed_domain, sweep, uniform_exclusive_area
+from sim.geometry.kernels import (
+    exclusive_pieces,
+    in_closed_domain,
+    nearest_on_pieces,
+    pieces_moments,
+    sweep,
+    uniform_exclusive_area,
+)
 from sim.geometry.union import Packed
 from sim.geometry.visibility import Visibility
 
@@ -50,7 +57,10 @@ __all__ = [
     "clearance_parameter",
     "exclusive_area",
     "exclusive_boundary",
+    "exclusive_centroid",
     "exit_parameter",
+    "nearest_boundary_point",
+    "pieces_centroid",
     "ring_arrays",
 ]
 
@@ -262,3 +272,58 @@ def exclusive_boundary(packed: Packed, d: int, others, scale: float):
     nbs = np.asarray(others, dtype=np.int64).reshape(-1)
     p = packed
     return exclusive_pieces(d, nbs, p.cx, p.cy, p.cr, p.V, p.L, p.vstart, LENGTH_TOL * scale)
+
+
+def exclusive_centroid(packed: Packed, d: int, others, scale: float):
+    """(|D \\ ∪_{j ∈ others} C_j|, its centroid or None if empty), D = C_d: exact arcs, uniform φ.
+
+    Green's theorem on the boundary pieces of :func:`exclusive_boundary`: the area is
+    ∮ (x dy − y dx)/2 and the first moments ∮ x²/2 dy and −∮ y²/2 dx, in closed form on the
+    segments and by Gauss–Legendre on the arcs (16 nodes on panels of at most π/8: the
+    integrands are trigonometric polynomials of degree 3, integrated to round-off).
+    Coordinates are taken about D's centre, which keeps the products small far from (0, 0).
+
+    Examples
+    --------
+    The half of a unit disc that a wall at x = 0 cuts off has its centroid at 4/(3π):
+
+    >>> from sim.geometry.environment import Environment
+    >>> from sim.geometry.union import pack
+    >>> from sim.geometry.visibility import visibility
+    >>> env = Environment([(0, -2), (2, -2), (2, 2), (0, 2)])
+    >>> p = pack([visibility(env, (0.0, 0.0))], [1.0])
+    >>> area, c = exclusive_centroid(p, 0, [], env.diameter)
+    >>> bool(abs(area - math.pi / 2) < 1e-12), bool(abs(c[0] - 4 / (3 * math.pi)) < 1e-12), bool(abs(c[1]) < 1e-12)
+    (True, True, True)
+    """
+    segs, arcs = exclusive_boundary(packed, d, others, scale)
+    return pieces_centroid(packed, segs, arcs, (packed.cx[d], packed.cy[d]))
+
+
+def pieces_centroid(packed: Packed, segs, arcs, origin):
+    """(area, centroid or None) of the region bounded by the pieces of :func:`exclusive_boundary`.
+
+    ``origin`` is a point near the region (coordinates are taken about it); see
+    :func:`exclusive_centroid` and :func:`sim.geometry.kernels.pieces_moments`.
+    """
+    ox, oy = float(origin[0]), float(origin[1])
+    area, mx, my = pieces_moments(_segments(segs), _arcs(arcs), packed.cx, packed.cy, packed.cr, ox, oy)
+    if not area > 0.0:
+        return 0.0, None
+    return area, np.array([ox + mx / area, oy + my / area])
+
+
+def nearest_boundary_point(packed: Packed, segs, arcs, point):
+    """The point of the pieces of :func:`exclusive_boundary` nearest to ``point``, or None if there are none."""
+    x, y, dist = nearest_on_pieces(
+        float(point[0]), float(point[1]), _segments(segs), _arcs(arcs), packed.cx, packed.cy, packed.cr
+    )
+    return np.array([x, y]) if dist < math.inf else None
+
+
+def _segments(segs):
+    return np.ascontiguousarray(np.asarray(segs, dtype=float).reshape(-1, 2, 2))
+
+
+def _arcs(arcs):
+    return np.ascontiguousarray(np.asarray(arcs, dtype=float).reshape(-1, 4))

@@ -7,7 +7,8 @@ One control step (:meth:`World.step`), every ``ctrl_dt`` seconds:
    or rebuilt from K MuJoCo ray casts (``sensing="rays"``, ``sim.world.raycast``);
 3. build robot i's local view (``controllers.base.local_views``, one grid search
    for all the communication discs): its own VP and the positions, radii and VPs
-   of the robots in its communication disc;
+   of the robots in its communication disc, and what they announce in a second
+   message round (``controllers.base.announced``, for a law that announces);
 4. call the controller on each view, u_i = controller(view_i);
 5. write u_i as the ctrl of robot i's two velocity actuators, and as its joint
    velocity, so that the robot moves at u_i from the start of the period (a
@@ -55,7 +56,7 @@ from pathlib import Path
 import numpy as np
 import shapely
 
-from controllers.base import local_views, view_reach
+from controllers.base import announced, local_views, view_reach
 from controllers.events import FAIL, RobotEvent, Schedule
 from sim.errors import InvalidParameter, InvalidRobots, RunFailure, WorldError
 from sim.geometry import Density, Environment, cells, coverage, effective_radii, max_coverage
@@ -527,6 +528,7 @@ class World:
                 )
                 for i, v in zip(live, views, strict=True)
             ]
+        views = announced(self.controller, views)
         for i, view in zip(ids, views, strict=True):
             ui = np.asarray(self.controller(view), dtype=float)
             if ui.shape != (2,) or not np.isfinite(ui).all():

@@ -21,12 +21,17 @@ True
 """
 
 from sim.geometry.kernels.clip import clip_ring_disc
-from sim.geometry.kernels.exclusive import exclusive_pieces, uniform_exclusive_area
+from sim.geometry.kernels.exclusive import (
+    exclusive_pieces,
+    nearest_on_pieces,
+    pieces_moments,
+    uniform_exclusive_area,
+)
 from sim.geometry.kernels.exposed import exposed_one, uniform_gradient, uniform_union_area
 from sim.geometry.kernels.grid import grid_build
 from sim.geometry.kernels.local_sweep import limited_sweeps
 from sim.geometry.kernels.power_cells import cell_one, cells_all
-from sim.geometry.kernels.primitives import in_polygon, reflex_reach
+from sim.geometry.kernels.primitives import in_polygon, reflex_reach, uncovered_probe
 from sim.geometry.kernels.source_arcs import source_arcs
 from sim.geometry.kernels.sweep import in_closed_domain, sweep, sweep_subset
 
@@ -40,10 +45,13 @@ __all__ = [
     "in_closed_domain",
     "in_polygon",
     "limited_sweeps",
+    "nearest_on_pieces",
+    "pieces_moments",
     "reflex_reach",
     "source_arcs",
     "sweep",
     "sweep_subset",
+    "uncovered_probe",
     "uniform_exclusive_area",
     "uniform_gradient",
     "uniform_union_area",

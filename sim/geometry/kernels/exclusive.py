@@ -34,7 +34,7 @@ from sim.geometry.kernels.primitives import (
     segment_breaks_arc,
 )
 
-__all__ = ["exclusive_pieces", "uniform_exclusive_area"]
+__all__ = ["exclusive_pieces", "nearest_on_pieces", "pieces_moments", "uniform_exclusive_area"]
 
 
 @numba.njit(cache=True)
@@ -290,3 +290,80 @@ def uniform_exclusive_area(d, nbs, cx, cy, cr, V, L, vstart, eps, ox, oy):
         part = r * a * (math.sin(t1) - math.sin(t0)) - r * b * (math.cos(t1) - math.cos(t0))
         total += arcs[s, 3] * (part + r * r * (t1 - t0))
     return 0.5 * total, seg.shape[0] + arcs.shape[0]
+
+
+@numba.njit(cache=True)
+def pieces_moments(segs, arcs, cx, cy, cr, ox, oy):
+    """(∮ (x dy − y dx)/2, ∮ x²/2 dy, −∮ y²/2 dx) over the pieces of :func:`exclusive_pieces`, about (ox, oy).
+
+    The area and the first moments of the region they bound: closed form on the segments,
+    and on an arc of the circle (c, r) from θ0 to θ1 (c about the origin) the primitives
+    ½[r c_x sin θ − r c_y cos θ + r² θ], ½ r[c_x² sin θ + 2 c_x r (θ/2 + sin 2θ/4) + r² (sin θ − sin³ θ/3)]
+    and ½ r[−c_y² cos θ + 2 c_y r (θ/2 − sin 2θ/4) + r² (cos³ θ/3 − cos θ)], times the arc's sign.
+    """
+    area = 0.0
+    mx = 0.0
+    my = 0.0
+    for k in range(segs.shape[0]):
+        px = segs[k, 0, 0] - ox
+        py = segs[k, 0, 1] - oy
+        qx = segs[k, 1, 0] - ox
+        qy = segs[k, 1, 1] - oy
+        area += 0.5 * (px * qy - qx * py)
+        mx += (qy - py) * (px * px + px * qx + qx * qx) / 6.0
+        my -= (qx - px) * (py * py + py * qy + qy * qy) / 6.0
+    for k in range(arcs.shape[0]):
+        j = int(arcs[k, 0])
+        x0 = cx[j] - ox
+        y0 = cy[j] - oy
+        r = cr[j]
+        sign = arcs[k, 3]
+        for end in range(2):
+            t = arcs[k, 1 + end]
+            w = sign if end == 1 else -sign
+            s = math.sin(t)
+            c = math.cos(t)
+            s2 = math.sin(2.0 * t)
+            area += w * 0.5 * (r * x0 * s - r * y0 * c + r * r * t)
+            mx += (
+                w * 0.5 * r * (x0 * x0 * s + 2.0 * x0 * r * (0.5 * t + 0.25 * s2) + r * r * (s - s**3 / 3.0))
+            )
+            my += (
+                w * 0.5 * r * (-y0 * y0 * c + 2.0 * y0 * r * (0.5 * t - 0.25 * s2) + r * r * (c**3 / 3.0 - c))
+            )
+    return area, mx, my
+
+
+@numba.njit(cache=True)
+def nearest_on_pieces(qx, qy, segs, arcs, cx, cy, cr):
+    """(x, y, distance) of the point of the pieces of :func:`exclusive_pieces` nearest to q (inf if none)."""
+    best = np.inf
+    bx = qx
+    by = qy
+    for k in range(segs.shape[0]):
+        ax = segs[k, 0, 0]
+        ay = segs[k, 0, 1]
+        dx = segs[k, 1, 0] - ax
+        dy = segs[k, 1, 1] - ay
+        ll = dx * dx + dy * dy
+        t = 0.0 if ll == 0.0 else min(1.0, max(0.0, ((qx - ax) * dx + (qy - ay) * dy) / ll))
+        px = ax + t * dx
+        py = ay + t * dy
+        dist = math.hypot(px - qx, py - qy)
+        if dist < best:
+            best, bx, by = dist, px, py
+    for k in range(arcs.shape[0]):
+        j = int(arcs[k, 0])
+        t0 = arcs[k, 1]
+        t1 = arcs[k, 2]
+        th = math.atan2(qy - cy[j], qx - cx[j])
+        # the angle of q about the centre, brought into [t0, t0 + 2π), clamped to the arc's nearer end
+        th = t0 + (th - t0) % (2.0 * math.pi)
+        if th > t1:
+            th = t1 if th - t1 < t0 + 2.0 * math.pi - th else t0
+        px = cx[j] + cr[j] * math.cos(th)
+        py = cy[j] + cr[j] * math.sin(th)
+        dist = math.hypot(px - qx, py - qy)
+        if dist < best:
+            best, bx, by = dist, px, py
+    return bx, by, best

@@ -33,6 +33,7 @@ __all__ = [
     "segment_distance",
     "sort_head",
     "turn",
+    "uncovered_probe",
 ]
 
 
@@ -159,6 +160,24 @@ def in_visibility_disc(qx, qy, j, cx, cy, cr, V, vstart):
     dy = qy - cy[j]
     if dx * dx + dy * dy < cr[j] * cr[j]:
         return in_polygon(qx, qy, V, vstart[j], vstart[j + 1])
+    return False
+
+
+@numba.njit(cache=True)
+def uncovered_probe(P, cx, cy, cr, V, vstart):
+    """Whether one of the points P (in disc 0's disc) lies in C_0 but in none of C_1, C_2, ... (packed)."""
+    for k in range(P.shape[0]):
+        qx = P[k, 0]
+        qy = P[k, 1]
+        if not in_polygon(qx, qy, V, vstart[0], vstart[1]):
+            continue
+        covered = False
+        for j in range(1, cx.shape[0]):
+            if in_visibility_disc(qx, qy, j, cx, cy, cr, V, vstart):
+                covered = True
+                break
+        if not covered:
+            return True
     return False
 
 
