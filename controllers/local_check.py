@@ -483,11 +483,19 @@ def round_off(view: LocalView) -> float:
 
 
 def certified_step(
-    view: LocalView, u: np.ndarray, hood: Neighbourhood, old: float, max_halvings: int, strict: bool = False
+    view: LocalView,
+    u: np.ndarray,
+    hood: Neighbourhood,
+    old: float,
+    max_halvings: int,
+    strict: bool = False,
+    gain: bool = False,
 ):
     """(the velocity of the longest step x → x + τ·u/2^k whose certified ΔH_i ≥ 0, or None; last try).
 
-    With ``strict`` the certified ΔH_i must exceed round-off (:func:`round_off`) instead.
+    With ``strict`` the certified ΔH_i must exceed round-off (:func:`round_off`) instead.  With
+    ``gain`` the second item is the certified contribution at the end of the step found (None
+    if none) instead of the last try.
 
     ``old`` is X_i now.  ``last`` is (target, VP_x(target)) of the shortest step tried, or None.
     The returned velocity is u/2^k itself when its step x + τ·u/2^k stays in VP(x) (so the
@@ -506,10 +514,10 @@ def certified_step(
             y, vis = found
             new, _ = contribution(view, hood, hood.with_own(vis))
             if (new > old + round_off(view)) if strict else (new >= old - round_off(view)):
-                return (v if np.array_equal(y, x + step) else (y - x) / view.period), None
+                return (v if np.array_equal(y, x + step) else (y - x) / view.period), (new if gain else None)
             last = (y, vis)
         v = 0.5 * v
-    return None, last
+    return None, (None if gain else last)
 
 
 def escape_direction(view: LocalView, unlimited: bool) -> np.ndarray:

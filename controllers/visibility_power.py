@@ -49,7 +49,9 @@ gradient across the kink), under the same check.
 With ``escape=True`` a robot that contributes nothing (an empty cell, or a disc
 inside the union of its neighbours' discs: then its gradient is zero and the
 paper's law leaves it idle) moves toward the uncovered area it can see until it
-contributes; such a move cannot lower H (:mod:`controllers.local_check`).
+contributes; such a move cannot lower H.  With the line search too, robots
+covered from above are free for the period, and a robot the law leaves still
+explores, under the certificate (:mod:`controllers.local_check`).
 """
 
 from __future__ import annotations
@@ -92,6 +94,8 @@ from sim.geometry.union import Density, Exposed, exposed_boundary, pack
 
 __all__ = [
     "DEFAULT_TURN_RATE",
+    "EXPLORE_HALVINGS",
+    "EXPLORE_TURNS",
     "VisibilityPowerController",
     "arc_term",
     "frontier_term",
@@ -101,6 +105,12 @@ __all__ = [
 ]
 
 _GL_X, _GL_W = GAUSS16
+
+EXPLORE_TURNS = tuple(k * math.pi / 4.0 for k in (0, 1, -1, 2, -2, 3, -3, 4))
+"""The directions an explorer tries, in turns from its escape direction (the nearest first)."""
+
+EXPLORE_HALVINGS = 2
+"""An explorer tries each direction at the longest step and at two halvings."""
 
 DEFAULT_TURN_RATE = 1.0
 """rad/s: the default ``max_turn_rate`` (measured choice, see the README's "Units and defaults")."""
@@ -300,22 +310,22 @@ class VisibilityPowerController:
         which is how the continuous flow slides along a kink, before giving up.
     escape : bool
         A robot that contributes nothing (its disc inside the union of its
-        neighbours' discs) moves toward the uncovered area it can see until it
-        contributes (:func:`controllers.local_check.escape_direction`).  On by
-        default for user scenarios: its moves cannot lower H (the robot
-        contributes nothing), and with the default law (no line search) it
-        lifts a depot start (12 robots of radius 4-6 m, 1.5 m apart in the
-        corridor of a 40 m x 25 m office, 150 s in the world) from 28.1 % to
-        41.6 % of C_max; with the line search, 45.3 %.  It does not lift a swarm
-        out of a local maximum where every robot contributes (the same office
-        from a spread start: 79.2 %), and with ``take_turns`` a robot that may
-        escape makes its lower-priority neighbours wait, where an idle robot
-        without escape provably stays and blocks no one: with the line search,
-        escape ends lower in short runs (the reproduction's quick extension
-        rows, study 3's robots for 20 s: depot 75.7 % without, 60.9 % with;
-        corner 43.4 % and 23.5 %).  Off, such a robot
-        idles as in the paper (the paper's studies set it off: study 3's idle
-        node is one of its claims).
+        neighbours' discs) moves toward the centroid of the uncovered area it
+        sees until it contributes (:func:`controllers.local_check.escape_direction`);
+        its moves cannot lower H.  With the line search, a robot covered by the
+        discs of its neighbours of higher priority is free for the period (no
+        turn, no check; :func:`controllers.local_check.covered_from_above`), and a
+        robot the law leaves still explores (:data:`EXPLORE_TURNS`) when its
+        certified bound rises.  On by default for user scenarios: from a depot
+        (12 robots of radius 4-6 m released 1.5 m apart at one end of the
+        corridor of a 40 m x 25 m office, 150 s in the world) the swarm covers
+        61.6 % of C_max with the line search, against 27.9 % without escape
+        (the same swarm spread one per room: 79.2 %, 76.8 % with the line
+        search).  Escape cannot lift a swarm out of a local maximum where every
+        robot contributes, and robots it sets moving take turns: in short runs
+        with a speed cap it can end lower (``tests/controllers/test_escape.py``).
+        Off, such a robot idles as in the paper (the paper's studies set it
+        off: study 3's idle node is one of its claims).
     take_turns : bool
         With the line search: a robot waits while a neighbour of higher priority
         might move within reach of its disc, so that neighbours never move in
@@ -569,18 +579,26 @@ class VisibilityPowerController:
         return found
 
     def _explore(self, view: LocalView, hood, speed: float):
-        """With escape: a robot the law leaves still heads for the uncovered area it sees, if that gains.
+        """With escape: a robot the law leaves still takes the step, among a few, that its bound says gains most.
 
-        The direction of :func:`controllers.local_check.escape_direction`, taken only when the
-        certified bound of robot i's contribution *rises* by more than round-off
-        (``strict``), so that such moves raise H and end (H is bounded), and a robot at a true
-        local maximum stays.
+        The candidates are the escape direction (:func:`controllers.local_check.escape_direction`)
+        and seven more at multiples of 45° from it (:data:`EXPLORE_TURNS`), each at the longest
+        step and at two halvings.  A step is taken only when the certified bound of robot i's
+        contribution *rises* by more than round-off (:func:`controllers.local_check.certified_step`
+        with ``strict``), so that such moves raise H and end (H is bounded), and a robot at a
+        local maximum of its bound stays.  The directions are turned from the escape direction,
+        so the map's own axes do not matter.
         """
-        v = scaled_to(limit_speed(escape_direction(view, self.unlimited), self.gain, self.max_speed), speed)
-        if not np.any(v):
-            return None
+        e = escape_direction(view, self.unlimited)
+        base = math.atan2(e[1], e[0]) if np.any(e) else 0.0
         old, _ = contribution(view, hood)
-        found, _ = certified_step(view, v, hood, old, self.max_halvings, strict=True)
+        best, found = old, None
+        for turn in EXPLORE_TURNS:
+            d = np.array([math.cos(base + turn), math.sin(base + turn)])
+            v = scaled_to(limit_speed(d * (4.0 * hood.radius), self.gain, self.max_speed), speed)
+            step, gain = certified_step(view, v, hood, best, EXPLORE_HALVINGS, strict=True, gain=True)
+            if step is not None:
+                best, found = gain, step
         return found
 
 

@@ -312,7 +312,7 @@ def bench_scale(repeats: int = 5, rooms=SCALE_ROOMS) -> list[dict]:
         def step(env=env, x=x, r=r):
             vis = visibilities(env, x, r)
             cells(env, x, r, vis)
-            return [law(v) for v in local_views(env, x, r, visibilities=vis, period=0.05)]
+            return [law(v) for v in announced(law, local_views(env, x, r, visibilities=vis, period=0.05))]
 
         step_wall, step_cpu = _both(step, repeats)
         h_wall, h_cpu = _both(lambda env=env, x=x, r=r: coverage(env, x, r), repeats)

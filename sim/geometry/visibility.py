@@ -62,6 +62,7 @@ from functools import cached_property
 
 import numpy as np
 import shapely
+import shapely.ops
 
 from sim.errors import InvalidInput, InvalidRobots
 from sim.geometry.arcs import signed_area
@@ -318,9 +319,8 @@ def visibilities(
     for i in range(len(P)):
         a, b = ptr[i], ptr[i + 1]
         if b - a < 3:
-            raise InvalidInput(
-                f"visibility of point ({P[i, 0]!r}, {P[i, 1]!r}) is degenerate in {env.name!r}"
-            )
+            out.append(visibility(env, P[i]))  # the full sweep, and a hair beside (_swept_beside)
+            continue
         out.append(_visibility_of(arrays, P[i].copy(), pts[a:b], labels[a:b], first[i], last[i], ex[i]))
     return out
 
@@ -348,8 +348,40 @@ def _swept(env: Environment, point, arrays: _Arrays):
         raise InvalidInput(f"point ({x!r}, {y!r}) is outside the environment {env.name!r}")
     pts, labels, first_v, last_v = sweep(x, y, arrays.vertices, arrays.nxt, arrays.prv, arrays.tol)
     if len(pts) < 3:
-        raise InvalidInput(f"visibility of point ({x!r}, {y!r}) is degenerate in {env.name!r}")
+        pts, labels, first_v, last_v = _swept_beside(env, x, y, arrays)
     return x, y, pts, labels, first_v, last_v
+
+
+_BESIDE = tuple((math.cos(k * math.pi / 4.0), math.sin(k * math.pi / 4.0)) for k in range(8))
+
+
+def _swept_beside(env: Environment, x: float, y: float, arrays: _Arrays):
+    """The sweep about a point of A a hair beside (x, y), which counts as on ∂A but sees nothing.
+
+    A point within round-off of a reflex vertex of ∂A (a robot a few ulps below a door jamb)
+    passes the on-boundary test while the sweep from it finds no sector.  Its visibility is
+    the limit of its neighbours' on its own side of the walls: the sweep is taken about the
+    point moved 2, 20 or 200 times the on-boundary tolerance straight away from the nearest
+    point of ∂A (into A), or failing that in one of eight directions, the first that lies
+    inside A and sees a polygon (the difference is below any length the laws resolve).
+    """
+    near = shapely.ops.nearest_points(env.polygon.boundary, shapely.Point(x, y))[0]
+    away = np.array([x - near.x, y - near.y])
+    size = math.hypot(*away)
+    first = (
+        []
+        if size == 0.0
+        else [tuple(away / size * (1.0 if shapely.contains_xy(env.polygon, x, y) else -1.0))]
+    )
+    for scale in (2.0, 20.0, 200.0):
+        for dx, dy in first + list(_BESIDE):
+            qx, qy = x + scale * arrays.tol * dx, y + scale * arrays.tol * dy
+            if not shapely.contains_xy(env.polygon, qx, qy):
+                continue
+            pts, labels, first_v, last_v = sweep(qx, qy, arrays.vertices, arrays.nxt, arrays.prv, arrays.tol)
+            if len(pts) >= 3:
+                return pts, labels, first_v, last_v
+    raise InvalidInput(f"visibility of point ({x!r}, {y!r}) is degenerate in {env.name!r}")
 
 
 _RING_OFFSETS = (np.array([0, 0], dtype=np.int64), np.array([0, 1], dtype=np.int64))

@@ -27,23 +27,13 @@ from sim.geometry.union import coverage, effective_radii
 from tests.support.catalogue import environment
 from tests.support.oracle import disc_polygons
 from tests.support.oracle import visibility_polygon as oracle_vp
+from tests.support.robots import packed_cluster
 
 # exact H: a Green's-theorem sum of O(100) terms with coordinates O(10): ~1e-15 of |A|; 1e-12 is
 # a wide margin, and the idle test itself allows 1e-13 · diam²/|A| (controllers.local_check.ROUND_OFF)
 ROUND_OFF = 1e-12
 
 ROOM = Environment([(0, 0), (4, 0), (4, 2), (0, 2)], name="room")
-
-
-def _packed(env, n, rng, spacing):
-    """n robots on a tight random cluster: most discs nested in their neighbours'."""
-    c = uniform_points(env, 1, rng, margin=0.01 * env.diameter)[0]
-    pts = []
-    while len(pts) < n:
-        p = c + rng.normal(size=2) * spacing
-        if env.contains(p) and env.boundary_distance(p) > 1e-3 * env.diameter:
-            pts.append(p)
-    return np.array(pts)
 
 
 def _idle(env, x, r):
@@ -56,7 +46,7 @@ def test_a_nested_robot_idles_without_escape_and_moves_with_it():
     views = local_views(ROOM, x, r, period=0.1)
     assert np.array_equal(VisibilityPowerController(escape=False)(views[1]), np.zeros(2))
     u = VisibilityPowerController(escape=True, gain=1.0, max_speed=0.5)(views[1])
-    # it heads for the nearest uncovered point it sees: to the right of robot 0's disc, at x = 1.9
+    # it heads for the centroid of the uncovered area it sees, (2.47, 1.0), right of robot 0's disc
     assert u[0] > 0 and abs(u[1]) < 1e-9 * u[0]
     assert math.hypot(*u) == pytest.approx(0.5)  # at the speed limit
 
@@ -67,7 +57,7 @@ def test_contributes_nothing_matches_polygon_brackets():
     rng = np.random.default_rng(4)
     seen = {True: 0, False: 0}
     for _ in range(12):
-        x = _packed(env, 5, rng, 0.03 * env.diameter)
+        x = packed_cluster(env, 5, rng, 0.03 * env.diameter)
         r = rng.uniform(0.05, 0.2, 5) * env.diameter
         vps = [oracle_vp(env, p)[0] for p in x]
         inner = [vp.intersection(disc_polygons(p, ri)[0]) for vp, p, ri in zip(vps, x, r, strict=True)]
@@ -90,7 +80,7 @@ def test_no_move_of_an_idle_robot_lowers_h(seed, name):
     """The lemma itself: X_i = 0, so H(x_i' , the rest) ≥ H for any x_i' in A (exact H, the map)."""
     env = environment(name)
     rng = np.random.default_rng(seed)
-    x = _packed(env, 5, rng, 0.02 * env.diameter)
+    x = packed_cluster(env, 5, rng, 0.02 * env.diameter)
     r = effective_radii(env, rng.uniform(0.08, 0.25, 5) * env.diameter)
     h = coverage(env, x, r)
     for i in _idle(env, x, r):
@@ -108,7 +98,7 @@ def test_escape_steps_never_lower_h(name):
     law = VisibilityPowerController(gain=10.0 / env.area, max_speed=0.3, escape=True)
     steps = 0
     for _ in range(6):
-        x = _packed(env, 6, rng, 0.02 * env.diameter)
+        x = packed_cluster(env, 6, rng, 0.02 * env.diameter)
         r = effective_radii(env, rng.uniform(0.08, 0.25, 6) * env.diameter)
         h = coverage(env, x, r)
         for i in _idle(env, x, r):
@@ -128,13 +118,15 @@ def test_packed_rollouts_with_escape_and_line_search_never_lower_h(name):
     """From a packed start, robots taking turns, with and without escape: H never falls, and escapees move.
 
     Not asserted, because it does not hold: that escape ends higher within 150 steps.  Measured
-    here, with escape the swarm ends lower (L: 0.279 against 0.392; comb: 0.350 against 0.507),
-    since a robot that might escape makes every conflicting neighbour of lower priority wait,
-    while without escape an idle neighbour provably stays and blocks no one.
+    here (15 s at a speed cap of 0.05·diam(A)/s), with escape the swarm ends lower (L: 0.625
+    against 0.799; rooms: 0.278 against 0.392; comb: 0.406 against 0.507): escaped robots
+    become contributors that take turns, where without escape an idle robot provably stays and
+    blocks no one.  Over 150 s without a speed cap escape ends far higher from clustered
+    starts (the README's "escape" numbers).
     """
     env = environment(name)
     rng = np.random.default_rng(2)
-    x = _packed(env, 8, rng, 0.015 * env.diameter)
+    x = packed_cluster(env, 8, rng, 0.015 * env.diameter)
     r = effective_radii(env, rng.uniform(0.1, 0.2, 8) * env.diameter)
     kw = dict(gain=10.0 / env.area, max_speed=0.05 * env.diameter, max_turn_rate=1.0, line_search=True)
     off = rollout(env, x, r, VisibilityPowerController(**kw, escape=False), steps=150, dt=0.1)

@@ -23,28 +23,17 @@ from controllers.base import announced, local_views, view_reach
 from controllers.local_check import escape_direction
 from controllers.rollout import rollout
 from controllers.visibility_power import VisibilityPowerController
-from sim.geometry.sampling import uniform_points
 from sim.geometry.union import effective_radii, pack
 from sim.geometry.visibility import visibility
 from sim.geometry.visibility_bound import exclusive_centroid
 from tests.support.catalogue import environment
 from tests.support.oracle import disc_polygons
 from tests.support.oracle import visibility_polygon as oracle_vp
+from tests.support.robots import packed_cluster
 
 # a 1024-gon misses 1 - sin(2π/1024)/(2π/1024) ≈ 6.3e-6 of its disc's area, the circumscribed one
 # as much again: the two brackets of a region of discs differ by about 1.3e-5 of the discs' areas
 BRACKET = 2e-5
-
-
-def _cluster(env, n, rng, spacing):
-    """n robots on a tight random cluster in A (most discs nested in their neighbours')."""
-    c = uniform_points(env, 1, rng, margin=0.01 * env.diameter)[0]
-    pts = []
-    while len(pts) < n:
-        p = c + rng.normal(size=2) * spacing
-        if env.contains(p) and env.boundary_distance(p) > 1e-3 * env.diameter:
-            pts.append(p)
-    return np.array(pts)
 
 
 def _brackets(env, x, r):
@@ -61,7 +50,7 @@ def test_exclusive_centroid_matches_the_polygon_overlay(name):
     rng = np.random.default_rng(7)
     checked = 0
     for _ in range(6):
-        x = _cluster(env, 4, rng, 0.06 * env.diameter)
+        x = packed_cluster(env, 4, rng, 0.06 * env.diameter)
         r = rng.uniform(0.08, 0.25, 4) * env.diameter
         packed = pack([visibility(env, p) for p in x], r)
         inner, outer = _brackets(env, x, r)
@@ -89,7 +78,7 @@ def test_the_free_robots_are_inside_the_union_of_the_others(name):
     law = VisibilityPowerController(line_search=True)
     seen = 0
     for _ in range(4):
-        x = _cluster(env, 7, rng, 0.02 * env.diameter)
+        x = packed_cluster(env, 7, rng, 0.02 * env.diameter)
         r = effective_radii(env, rng.uniform(0.08, 0.25, 7) * env.diameter)
         inner, outer = _brackets(env, x, r)
         reach = view_reach(law, 0.05, float(r.max()))
@@ -113,7 +102,7 @@ def test_clustered_rollouts_with_free_robots_and_explorers_never_lower_h(name):
     """Exact H (the map) along a clustered start: free robots, turn-takers and explorers together."""
     env = environment(name)
     rng = np.random.default_rng(5)
-    x = _cluster(env, 9, rng, 0.015 * env.diameter)
+    x = packed_cluster(env, 9, rng, 0.015 * env.diameter)
     r = effective_radii(env, rng.uniform(0.1, 0.2, 9) * env.diameter)
     law = VisibilityPowerController(line_search=True)
     run = rollout(env, x, r, law, steps=200, dt=0.05)

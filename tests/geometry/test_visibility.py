@@ -239,3 +239,21 @@ def test_holes_strategy_generates_holes():
     # the strategy must actually exercise holes; otherwise the test above proves less than it claims
     env = find(environment_and_point(), lambda c: len(c[0].holes) >= 2 and c[1] == "vertex")
     assert isinstance(env[0], Environment)
+
+
+@pytest.mark.parametrize("side", [(-1, -1), (0, -1), (1, -1)])
+def test_a_point_a_few_ulps_from_a_door_jamb_sees_its_neighbours_polygon(side):
+    """A robot a few ulps below the corner of a door jamb (tests/data/held-out-office.json, the
+    corner (28.4, 14.5)) passed the on-boundary test, but the sweep found no sector and a run
+    failed there.  Visibility jumps at a reflex vertex, and a point 1e-14 from it is on no
+    definite side at the sweep's tolerance: its polygon is now that of a point a hair beside it,
+    which is the oracle's polygon seen from 1e-9 beside the corner in one of eight directions
+    (up to the sliver between the points, far below 1e-9 of |A|), and inside A."""
+    env = Environment.from_file(pathlib.Path(__file__).parents[1] / "data" / "held-out-office.json")
+    c = np.array([28.4, 14.5])
+    p = c + np.array(side) * 4 * np.spacing(c)
+    area = visibility_polygon(env, p).area
+    beside = [c + 1e-9 * np.array([math.cos(k * math.pi / 4), math.sin(k * math.pi / 4)]) for k in range(8)]
+    limits = [oracle.visibility_polygon(env, q)[0].area for q in beside if env.contains(q)]
+    assert min(abs(area - a) for a in limits) <= 1e-9 * env.area
+    assert env.polygon.buffer(1e-9).contains(visibility_polygon(env, p))
