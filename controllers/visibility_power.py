@@ -106,11 +106,14 @@ __all__ = [
 
 _GL_X, _GL_W = GAUSS16
 
-EXPLORE_TURNS = tuple(k * math.pi / 4.0 for k in (0, 1, -1, 2, -2, 3, -3, 4))
-"""The directions an explorer tries, in turns from its escape direction (the nearest first)."""
+EXPLORE_TURNS = tuple(k * math.pi / 4.0 for k in (0, 1, -1, 2, -2))
+"""The directions an explorer tries, in turns from its escape direction (the nearest first): the
+half-plane toward the uncovered area.  Measured on 16 clustered starts in four 8-unit² maps and
+four office depots (kinematic rollouts, 150 s): 11 of 16 above 85 % of C_max and 59.4 % in the
+office with these five, 10 of 16 and 61.0 % with all eight at two halvings."""
 
-EXPLORE_HALVINGS = 2
-"""An explorer tries each direction at the longest step and at two halvings."""
+EXPLORE_HALVINGS = 1
+"""An explorer tries each direction at the longest step and at half of it."""
 
 DEFAULT_TURN_RATE = 1.0
 """rad/s: the default ``max_turn_rate`` (measured choice, see the README's "Units and defaults")."""
@@ -582,8 +585,8 @@ class VisibilityPowerController:
         """With escape: a robot the law leaves still takes the step, among a few, that its bound says gains most.
 
         The candidates are the escape direction (:func:`controllers.local_check.escape_direction`)
-        and seven more at multiples of 45° from it (:data:`EXPLORE_TURNS`), each at the longest
-        step and at two halvings.  A step is taken only when the certified bound of robot i's
+        and four more at 45° and 90° from it on either side (:data:`EXPLORE_TURNS`), each at the
+        longest step and at half of it (:data:`EXPLORE_HALVINGS`).  A step is taken only when the certified bound of robot i's
         contribution *rises* by more than round-off (:func:`controllers.local_check.certified_step`
         with ``strict``), so that such moves raise H and end (H is bounded), and a robot at a
         local maximum of its bound stays.  The directions are turned from the escape direction,
