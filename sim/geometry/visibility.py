@@ -79,6 +79,7 @@ __all__ = [
     "Visibility",
     "clip_rings_to_disc",
     "frontiers",
+    "resolves",
     "star_disc",
     "visibilities",
     "visibility",
@@ -350,6 +351,24 @@ def _swept(env: Environment, point, arrays: _Arrays):
     if len(pts) < 3:
         pts, labels, first_v, last_v = _swept_beside(env, x, y, arrays)
     return x, y, pts, labels, first_v, last_v
+
+
+def resolves(env: Environment, point) -> bool:
+    """Whether the sweep about ``point`` (a point of A) finds a polygon there, without the fallback
+    of :func:`_swept_beside`: a point of ∂A that resolves is on ∂A as the sweep sees it.
+
+    Examples
+    --------
+    >>> resolves(Environment([(0, 0), (1, 0), (1, 1), (0, 1)]), (0.5, 0.0))
+    True
+    """
+    arrays = _arrays(env)
+    x, y = float(point[0]), float(point[1])
+    if not (math.isfinite(x) and math.isfinite(y)) or not in_closed_domain(
+        x, y, arrays.vertices, arrays.nxt, arrays.tol
+    ):
+        return False
+    return len(sweep(x, y, arrays.vertices, arrays.nxt, arrays.prv, arrays.tol)[0]) >= 3
 
 
 _BESIDE = tuple((math.cos(k * math.pi / 4.0), math.sin(k * math.pi / 4.0)) for k in range(8))

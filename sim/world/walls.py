@@ -33,9 +33,9 @@ import numba
 import numpy as np
 
 from controllers.rollout import clip_step
-from sim.errors import InvalidEnvironment, InvalidInput, WorldError
+from sim.errors import InvalidEnvironment, WorldError
 from sim.geometry import Environment
-from sim.geometry.visibility import visibility
+from sim.geometry.visibility import resolves
 
 __all__ = ["BODY_HOLD", "HOLD_SLACK", "NEAR_TOL", "WallGuard", "hold_on_boundary", "near_walls"]
 
@@ -89,12 +89,11 @@ def hold_on_boundary(env: Environment, point) -> np.ndarray:
 
 
 def _sweepable(env: Environment, point) -> bool:
-    """Whether the visibility sweep resolves ``point`` (a point of A on, or next to, ∂A)."""
+    """Whether the visibility sweep resolves ``point`` (a point of A on, or next to, ∂A) by itself."""
     try:
-        visibility(env, point)
-    except (InvalidInput, ZeroDivisionError):  # the sweep divides by zero one ulp from a pinch
+        return resolves(env, point)
+    except ZeroDivisionError:  # the sweep divides by zero one ulp from a pinch
         return False
-    return True
 
 
 @numba.njit(cache=True)
