@@ -104,6 +104,7 @@ from sim.geometry.visibility_bound import (
 )
 
 __all__ = [
+    "ESCAPE_PULL",
     "ROUND_OFF",
     "Neighbourhood",
     "ascent_direction",
@@ -136,8 +137,9 @@ _GOLDEN, _MIX0, _SEED = (
     np.uint64(0x632BE59BD9B4E019),
 )
 _MIX1, _MIX2 = np.uint64(0xBF58476D1CE4E5B9), np.uint64(0x94D049BB133111EB)
-_GOLDEN_INT, _MIX0_INT, _SEED_INT = 0x9E3779B97F4A7C15, 0xD1B54A32D192ED03, 0x632BE59BD9B4E019
-_MIX1_INT, _MIX2_INT, _MASK = 0xBF58476D1CE4E5B9, 0x94D049BB133111EB, (1 << 64) - 1
+
+ESCAPE_PULL = 4.0
+"""Times r_i: the size an escape or exploring direction is scaled to before the gain (1/s) makes it a speed."""
 
 
 def step_cap(period: float, max_speed: float, max_step: float, radius):
@@ -167,12 +169,8 @@ def priority(index, clock: int):
     >>> bool(priority(np.array([3, 4]), 7)[0] == priority(3, 7))
     True
     """
-    if np.ndim(index) == 0:
-        z = (int(clock) * _GOLDEN_INT + int(index) * _MIX0_INT + _SEED_INT) & _MASK
-        z = ((z ^ (z >> 30)) * _MIX1_INT) & _MASK
-        z = ((z ^ (z >> 27)) * _MIX2_INT) & _MASK
-        return np.uint64(z ^ (z >> 31))
-    return _priorities(np.asarray(index, dtype=np.uint64).reshape(-1), np.uint64(clock))
+    mixed = _priorities(np.asarray(index, dtype=np.uint64).reshape(-1), np.uint64(clock))
+    return mixed[0] if np.ndim(index) == 0 else mixed
 
 
 @numba.njit(cache=True)
@@ -531,7 +529,7 @@ def escape_direction(view: LocalView, unlimited: bool) -> np.ndarray:
     open corridor rather than the nearest pocket a neighbour half covers.  When the centroid
     lies behind a wall (the region need not be convex), the robot aims at the point of the
     region's boundary nearest to it instead, which it sees (the region lies in VP_i).  The
-    direction is scaled to 4·r_i (the law's gain, in 1/s, makes it a speed); with nothing uncovered in sight
+    direction is scaled to :data:`ESCAPE_PULL`·r_i (the law's gain, in 1/s, makes it a speed); with nothing uncovered in sight
     the robot heads beside the reflex vertex of its longest frontier, to look behind it
     (:func:`_beside_a_frontier`), and with no frontier either it stays (0).  Any direction is
     safe (module notes); this one only decides where the robot goes.
@@ -547,7 +545,7 @@ def escape_direction(view: LocalView, unlimited: bool) -> np.ndarray:
         q = _beside_a_frontier(view)
     if q is None or not math.hypot(*(q - x)) > 0:
         return np.zeros(2)
-    return (q - x) / math.hypot(*(q - x)) * (4.0 * r_i)
+    return (q - x) / math.hypot(*(q - x)) * (ESCAPE_PULL * r_i)
 
 
 def _beside_a_frontier(view: LocalView) -> np.ndarray | None:

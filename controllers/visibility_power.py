@@ -72,6 +72,7 @@ from controllers.base import (
     project_at_boundary,
 )
 from controllers.local_check import (
+    ESCAPE_PULL,
     ascent_direction,
     certified_step,
     clip_to_view,
@@ -489,17 +490,21 @@ class VisibilityPowerController:
         gx, gy, reach = uniform_gradient(hood.me, hood.others, p.cx, p.cy, p.cr, p.V, p.L, p.vstart, eps, 1.0)
         return np.array([gx, gy]), reach
 
-    def _escape(self, view: LocalView, hood, speed: float) -> np.ndarray:
+    def _escape(self, view: LocalView, hood, speed: float, contributed=None) -> np.ndarray:
         """u = 0: stay, unless escape is on and robot i contributes nothing (then any move keeps H).
 
-        The escape direction (:func:`controllers.local_check.escape_direction`) is scaled by
-        the gain, limited to ``speed``, and the step stopped where it would leave VP_i (the
-        straight way to a point robot i sees; no turn-rate limit: no frontier is followed).
+        ``contributed`` is robot i's (X_i, pieces) against ``hood`` if already known.
         """
-        old, pieces = contribution(view, hood)
+        old, pieces = contribution(view, hood) if contributed is None else contributed
         # a disc inside U (X_i = 0 up to round-off) contributes nothing
         if not self.escape or (pieces and old > round_off(view)):
             return np.zeros(2)
+        return self._escape_move(view, speed)
+
+    def _escape_move(self, view: LocalView, speed: float) -> np.ndarray:
+        """The escape direction (:func:`controllers.local_check.escape_direction`) scaled by the gain,
+        limited to ``speed``, the step stopped where it would leave VP_i (the straight way to a point
+        robot i sees; no turn-rate limit: no frontier is followed)."""
         v = scaled_to(limit_speed(escape_direction(view, self.unlimited), self.gain, self.max_speed), speed)
         if view.period is None:
             return v  # no period, no step to stop in VP_i: the caller moves the robot
@@ -522,11 +527,6 @@ class VisibilityPowerController:
         neighbours heard it (``view.free``, set by :func:`controllers.base.announced`)."""
         return view.free and self.escape and self.take_turns
 
-    def _escape_free(self, view: LocalView, speed: float) -> np.ndarray:
-        """A free robot's move: the escape direction at the step cap, stopped in VP_i; no check is needed."""
-        v = scaled_to(limit_speed(escape_direction(view, self.unlimited), self.gain, self.max_speed), speed)
-        return (clip_to_view(view, view.period * v) - view.position) / view.period
-
     def _checked(self, view: LocalView) -> np.ndarray:
         """Turn-taking, escape and the certified step (:mod:`controllers.local_check`)."""
         self._require(view)
@@ -538,26 +538,26 @@ class VisibilityPowerController:
         longest = cap(r_i)
         speed = longest / period
         if self._free(view):
-            return self._escape_free(view, speed)
+            return self._escape_move(view, speed)  # a free robot needs no check
         if self.take_turns and must_wait(view, r_i, radii, cap, not self.escape):
             return np.zeros(2)
         hood = neighbourhood(view, longest, self.unlimited, skip_free=True)
         g, reach = self._hood_gradient(view, hood)
         u = scaled_to(self._command(view, g, reach), speed)
+        contributed = contribution(view, hood)
         if not np.any(u) or _negligible(g, view):
             # a round-off gradient (a disc inside U) is no reason to move: a waiting neighbour
             # counted on this robot standing still (controllers.local_check.surely_idle)
-            found = self._escape(view, hood, speed)
+            found = self._escape(view, hood, speed, contributed)
         else:
-            found = self._certified_ascent(view, hood, g, u, reach, speed)
+            found = self._certified_ascent(view, hood, g, u, reach, speed, contributed[0])
         if found is None or not np.any(found):
-            found = self._explore(view, hood, speed) if self.escape else None
+            found = self._explore(view, hood, speed, contributed[0]) if self.escape else None
         return np.zeros(2) if found is None else found
 
-    def _certified_ascent(self, view: LocalView, hood, g, u, reach, speed):
+    def _certified_ascent(self, view: LocalView, hood, g, u, reach, speed, old: float):
         """The certified step along u = the law's command, else along the best safe direction, else along
-        the kink it sits on (``slide``); None if none of them can be certified."""
-        old, _ = contribution(view, hood)
+        the kink it sits on (``slide``); None if none of them can be certified.  ``old`` is X_i now."""
         found, last = certified_step(view, u, hood, old, self.max_halvings)
         if found is None:
             found = self._safe_ascent(view, g, reach, hood, old, speed)
@@ -581,10 +581,11 @@ class VisibilityPowerController:
         found, _ = certified_step(view, u, hood, old, self.max_halvings)
         return found
 
-    def _explore(self, view: LocalView, hood, speed: float):
+    def _explore(self, view: LocalView, hood, speed: float, old: float):
         """With escape: a robot the law leaves still takes the step, among a few, that its bound says gains most.
 
-        The candidates are the escape direction (:func:`controllers.local_check.escape_direction`)
+        For each candidate it takes the longest step that beats the best bound so far.  The
+        candidates are the escape direction (:func:`controllers.local_check.escape_direction`)
         and four more at 45° and 90° from it on either side (:data:`EXPLORE_TURNS`), each at the
         longest step and at half of it (:data:`EXPLORE_HALVINGS`).  A step is taken only when the certified bound of robot i's
         contribution *rises* by more than round-off (:func:`controllers.local_check.certified_step`
@@ -594,11 +595,10 @@ class VisibilityPowerController:
         """
         e = escape_direction(view, self.unlimited)
         base = math.atan2(e[1], e[0]) if np.any(e) else 0.0
-        old, _ = contribution(view, hood)
         best, found = old, None
         for turn in EXPLORE_TURNS:
             d = np.array([math.cos(base + turn), math.sin(base + turn)])
-            v = scaled_to(limit_speed(d * (4.0 * hood.radius), self.gain, self.max_speed), speed)
+            v = scaled_to(limit_speed(d * (ESCAPE_PULL * hood.radius), self.gain, self.max_speed), speed)
             step, gain = certified_step(view, v, hood, best, EXPLORE_HALVINGS, strict=True, gain=True)
             if step is not None:
                 best, found = gain, step
