@@ -237,11 +237,55 @@ def _above_kernel(px, py, P, reach, reaches, ids, index, clock, skip):
             continue
         dx = P[k, 0] - px
         dy = P[k, 1] - py
-        if math.sqrt(dx * dx + dy * dy) < reach + reaches[k]:
-            if theirs[k] > mine or (theirs[k] == mine and ids[k] > index):
-                out[m] = k
-                m += 1
+        if math.sqrt(dx * dx + dy * dy) < reach + reaches[k] and _outranks(theirs[k], ids[k], mine, index):
+            out[m] = k
+            m += 1
     return out[:m]
+
+
+@numba.njit(cache=True)
+def _outranks(theirs, j, mine, i):
+    """Does robot j (priority ``theirs``) come before robot i (``mine``)?  Ties go to the higher index."""
+    return theirs > mine or (theirs == mine and j > i)
+
+
+@numba.njit(cache=True)
+def _covering_kernel(px, py, P, radius, radii, ids, index, clock, directions, own):
+    """(the neighbours of higher priority whose discs meet B(x_i, r_i), those of them within r_k of x_i,
+    whether every probe x_i + 0.99·r_i·d (d in ``directions``) in VP_i (vertices ``own``) lies in one of
+    their circles B(x_k, r_k))."""
+    mine = _priorities(np.array([index], dtype=np.uint64), np.uint64(clock))[0]
+    theirs = _priorities(ids.astype(np.uint64), np.uint64(clock))
+    above = np.empty(ids.shape[0], dtype=np.int64)
+    near = np.empty(ids.shape[0], dtype=np.int64)
+    m = 0
+    c = 0
+    for k in range(ids.shape[0]):
+        if not _outranks(theirs[k], ids[k], mine, index):
+            continue
+        dx = P[k, 0] - px
+        dy = P[k, 1] - py
+        d = math.sqrt(dx * dx + dy * dy)
+        if d < radius + radii[k]:
+            above[m] = k
+            m += 1
+            if d < radii[k]:
+                near[c] = k
+                c += 1
+    for q in range(directions.shape[0]):
+        qx = px + 0.99 * radius * directions[q, 0]
+        qy = py + 0.99 * radius * directions[q, 1]
+        if not in_polygon(qx, qy, own, 0, own.shape[0]):
+            continue
+        inside = False
+        for a in range(m):
+            k = above[a]
+            if math.hypot(qx - P[k, 0], qy - P[k, 1]) < radii[k]:
+                inside = True
+                break
+        if not inside:
+            return above[:m], near[:c], False
+    return above[:m], near[:c], True
 
 
 def covered_from_above(view: LocalView, radius: float, radii: np.ndarray) -> bool:
@@ -265,8 +309,21 @@ def covered_from_above(view: LocalView, radius: float, radii: np.ndarray) -> boo
     """
     if not view.neighbour_ids or view.clock is None:
         return False
-    k = _above_within(view, radius, np.asarray(radii, float), _none_free(view))
-    if not _centre_covered(view, k, radii):
+    x, y = view.position
+    ids = np.asarray(view.neighbour_ids, dtype=np.int64)
+    k, near, rim_in_circles = _covering_kernel(
+        x,
+        y,
+        view.neighbour_positions,
+        radius,
+        radii,
+        ids,
+        view.index,
+        view.clock,
+        _PROBE_DIRECTIONS,
+        view.visibility.vertices,
+    )
+    if not rim_in_circles or not _centre_covered(view, near, radii):
         return False
     discs = pack([view.visibility, *(view.neighbour_visibility[j] for j in k)], [radius, *radii[k].tolist()])
     probes = view.position + 0.99 * radius * _PROBE_DIRECTIONS
@@ -275,14 +332,14 @@ def covered_from_above(view: LocalView, radius: float, radii: np.ndarray) -> boo
     return exclusive_area(discs, 0, np.arange(1, len(k) + 1), 0.5 * view.r_inf, None)[1] == 0
 
 
-def _centre_covered(view: LocalView, ks: np.ndarray, radii: np.ndarray) -> bool:
-    """Is x_i inside the disc C_k of one of the neighbours ``ks``?  (Even-odd on VP_k: a point on its
-    boundary may count as outside, which only ever keeps a robot from being free.)"""
+def _centre_covered(view: LocalView, near: np.ndarray, radii: np.ndarray) -> bool:
+    """Is x_i inside VP_k for one of the neighbours ``near`` (those within r_k of x_i), so inside C_k?
+    (Even-odd on VP_k: a point on its boundary may count as outside, which only ever keeps a robot
+    from being free.)"""
     x, y = view.position
-    P = view.neighbour_positions
-    for k in ks:
+    for k in near:
         v = view.neighbour_visibility[k].vertices
-        if math.hypot(P[k, 0] - x, P[k, 1] - y) < radii[k] and in_polygon(x, y, v, 0, len(v)):
+        if in_polygon(x, y, v, 0, len(v)):
             return True
     return False
 
@@ -396,20 +453,20 @@ def neighbourhood(
     """
     r_i, radii, meets = discs_within(view, reach, unlimited, radius)
     if skip_free and view.neighbour_free:
-        meets = meets & ~np.asarray(view.neighbour_free, dtype=bool)
+        meets &= ~np.asarray(view.neighbour_free, dtype=bool)
     if within < math.inf and len(meets):
         P = view.neighbour_positions
-        meets = meets & (np.hypot(P[:, 0] - view.position[0], P[:, 1] - view.position[1]) <= within)
-    near = np.flatnonzero(meets).tolist()
-    members = sorted(
-        [(view.neighbour_ids[k], view.neighbour_visibility[k], float(radii[k])) for k in near]
-        + [(view.index, view.visibility, r_i)],
-        key=lambda m: m[0],
-    )
-    me = next(k for k, m in enumerate(members) if m[0] == view.index)
-    packed = pack([m[1] for m in members], [m[2] for m in members])
-    others = np.delete(np.arange(len(members), dtype=np.int64), me)
-    return Neighbourhood(packed, me, r_i, 0.5 * view.r_inf, others)
+        meets &= np.hypot(P[:, 0] - view.position[0], P[:, 1] - view.position[1]) <= within
+    ids = view.neighbour_ids
+    # in index order (usually already: the views list B_c^i ascending), robot i in its place
+    near = sorted(np.flatnonzero(meets).tolist(), key=ids.__getitem__)
+    me = sum(1 for k in near if ids[k] < view.index)
+    discs = [view.neighbour_visibility[k] for k in near]
+    discs.insert(me, view.visibility)
+    sizes = radii[near].tolist()
+    sizes.insert(me, r_i)
+    others = np.array([*range(me), *range(me + 1, len(discs))], dtype=np.int64)
+    return Neighbourhood(pack(discs, sizes), me, r_i, 0.5 * view.r_inf, others)
 
 
 def contribution(view: LocalView, hood: Neighbourhood, packed: Packed | None = None) -> tuple[float, int]:

@@ -180,12 +180,37 @@ def clearance_parameter(V, px, py, dx, dy, c):
 def ring_arrays(vis: Visibility):
     """(vertices, next, previous, on-boundary tolerance) of VP's ring, the form the sweep takes."""
     v = np.ascontiguousarray(vis.vertices, dtype=float)
-    k = len(v)
-    idx = np.arange(k)
-    span = float(np.ptp(v, axis=0).max()) if k else 0.0
-    # the tolerance the sweep uses for a domain (sim.geometry.visibility): 1e-14 of its scale
-    tol = 1e-14 * (float(np.abs(v).max()) + span)
-    return v, (idx + 1) % k, (idx - 1) % k, tol
+    return (v, *_ring_links(v))
+
+
+@numba.njit(cache=True)
+def _ring_links(v):
+    """(next, previous, tolerance) of the ring ``v``; the tolerance is the one the sweep uses for a
+    domain (:mod:`sim.geometry.visibility`): 1e-14 of its scale, max |coordinate| + its widest extent."""
+    k = v.shape[0]
+    nxt = np.empty(k, dtype=np.int64)
+    prv = np.empty(k, dtype=np.int64)
+    big = 0.0
+    lo = np.full(2, np.inf)
+    hi = np.full(2, -np.inf)
+    for a in range(k):
+        nxt[a] = (a + 1) % k
+        prv[a] = (a - 1) % k
+        for c in range(2):
+            big = max(big, abs(v[a, c]))
+            lo[c] = min(lo[c], v[a, c])
+            hi[c] = max(hi[c], v[a, c])
+    span = max(hi[0] - lo[0], hi[1] - lo[1]) if k else 0.0
+    return nxt, prv, 1e-14 * (big + span)
+
+
+@numba.njit(cache=True)
+def _relabelled(labels, ring_labels, frontier):
+    """The sweep's piece labels as VP's own: an edge of the ring keeps its label, a new radial piece is a frontier."""
+    out = np.empty(labels.shape[0], dtype=np.int64)
+    for a in range(labels.shape[0]):
+        out[a] = ring_labels[labels[a]] if labels[a] >= 0 else frontier
+    return out
 
 
 def bounded_visibility(vis: Visibility, target, arrays=None) -> Visibility:
@@ -218,14 +243,14 @@ def bounded_visibility(vis: Visibility, target, arrays=None) -> Visibility:
     pts, labels, first_v, last_v = sweep(x, y, v, nxt, prv, tol)
     if len(pts) < 3:
         raise InvalidInput(f"visibility of point ({x!r}, {y!r}) inside a visibility polygon is degenerate")
-    lab = np.where(labels >= 0, vis.labels[np.maximum(labels, 0)], FRONTIER)
+    lab = _relabelled(labels, np.asarray(vis.labels, dtype=np.int64), FRONTIER)
     p = np.array([x, y])
     boundary = None
     if first_v >= 0:
         t_out = v[first_v] - p
         t_in = v[last_v] - p
         boundary = (t_out / math.hypot(*t_out), t_in / math.hypot(*t_in))
-    return Visibility(p, pts, lab.astype(np.int64), boundary)
+    return Visibility(p, pts, lab, boundary)
 
 
 def exclusive_area(packed: Packed, d: int, others, scale: float, density: Density | None = None):
