@@ -82,6 +82,23 @@ def _check_simple(ring: np.ndarray, where: str) -> None:
             )
 
 
+FARTHEST = 1e7
+"""How many times its own extent a ring may lie from (0, 0).  Double precision then still
+resolves it to about 1e-9 of its extent: H of a swarm in an L-shaped room 2 across moves by
+5e-10 (of |A|) at 1.5e7 extents out, against 0.44 at 1.5e9, where the predicates break."""
+
+
+def _check_resolved(ring: np.ndarray, where: str) -> None:
+    """Refuse a ring too small for its distance from (0, 0): its geometry would be round-off."""
+    extent = float(np.ptp(ring, axis=0).max())
+    far = float(np.abs(ring).max())
+    if far > FARTHEST * extent:
+        raise InvalidEnvironment(
+            f"{where}: {extent:g} across but {far:g} from (0, 0), more than {FARTHEST:g} "
+            "times its size, too far for double precision to resolve it; translate it nearer (0, 0)"
+        )
+
+
 def _ring(coords, env_name: str, ring_name: str) -> tuple[np.ndarray, int, int]:
     """One ring, cleaned and checked: (ring, repeated vertices dropped, straight vertices dropped)."""
     where = f"{env_name}: {ring_name}"
@@ -89,6 +106,7 @@ def _ring(coords, env_name: str, ring_name: str) -> tuple[np.ndarray, int, int]:
     centred = ring - ring.mean(axis=0)
     if np.linalg.matrix_rank(centred) < 2:
         raise InvalidEnvironment(f"{where}: has zero area (all vertices collinear)")
+    _check_resolved(ring, where)
     ring, straight = drop_straight(ring)
     alone = Polygon(ring)
     if not shapely.is_valid(alone):

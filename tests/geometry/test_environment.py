@@ -341,3 +341,35 @@ def test_wkt_multipolygon_is_named(tmp_path):
 def test_overflowing_area_is_rejected():
     with pytest.raises(InvalidEnvironment):
         Environment([(0, 0), (1e308, 0), (0, 1e308)])
+
+
+_L_SHAPE = [(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)]
+_L_ROBOTS = ([(0.3, 0.3), (0.5, 0.4), (0.4, 1.5)], [0.6, 0.5, 0.4])
+
+
+def _moved(points, offset):
+    return [(x + offset, y + offset) for x, y in points]
+
+
+@pytest.mark.parametrize("offset", [1e3, 1e5, 3e6])
+def test_a_translated_domain_covers_the_same(offset):
+    """H is translation invariant, so a map far from (0, 0) (UTM coordinates, say) must give the same H.
+
+    Tolerance: the coordinates themselves are rounded to ulp(offset) ≈ 2.2e-16·offset, an area
+    error of that over a length 2 domain; 1e-9 is ten times the 6.8e-11 measured at 3e6.
+    """
+    from sim.geometry.union import coverage
+
+    here = coverage(Environment(_L_SHAPE), *_L_ROBOTS)
+    far = coverage(Environment(_moved(_L_SHAPE, offset)), _moved(_L_ROBOTS[0], offset), _L_ROBOTS[1])
+    assert abs(far - here) < 1e-9
+
+
+@pytest.mark.parametrize("offset, size", [(3e9, 1.0), (1e6, 1e-3), (1e-20, 1e-28)])
+def test_a_domain_too_small_for_its_distance_is_refused(offset, size):
+    """Past 1e7 extents from (0, 0) the predicates break (H off by 0.44 at 1.5e9): refused, with the fix."""
+    ring = [(offset + size * x, offset + size * y) for x, y in _L_SHAPE]
+    with pytest.raises(
+        InvalidEnvironment, match=r"outer ring: .* across but .* translate it nearer \(0, 0\)"
+    ):
+        Environment(ring)
