@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 import math
+import pathlib
 
 import numpy as np
 import pytest
@@ -411,3 +412,43 @@ def test_random_coverage_is_inside_the_polygon_bracket(data):
     lo = shapely.union_all(inner).area / env.area
     hi = shapely.union_all(outer).area / env.area
     assert lo - 1e-12 <= coverage(env, pos, radii) <= hi + 1e-12
+
+
+# Three robots of a depot run in tests/data/held-out-office.json: robot 0 stands in a door 8e-8
+# above the line of the corridor's top wall, so its frontier past the jamb (17.4, 14.5) runs along
+# that wall, within the side tests' step of it for half a metre; robot 2 sees the wall itself.
+# Robot 1's polygon, whose disc meets only robot 2's, split robot 2's wall there and not robot 0's
+# frontier, each disc handed the stretch to the other, and H lost 0.48 m² (4.9e-4 of |A|).
+_DOOR = [
+    (18.52438789641964, 14.500000078754109),
+    (15.00000000093073, 5.150000000002692),
+    (14.614819972249537, 12.99780083157774),
+]
+_DOOR_RADII = [4.0, 5.5, 5.5]
+
+
+def test_a_frontier_grazing_a_wall_is_counted_once():
+    """H of the three against the bracketing 1024-gon overlays, and each robot's share of H against
+    its exclusive area (a separate kernel): a boundary two discs share within the side tests' step
+    must be kept by exactly one of them, whichever other discs split it."""
+    from sim.geometry.environment import Environment
+    from sim.geometry.union import pack
+    from sim.geometry.visibility_bound import exclusive_area
+
+    env = Environment.from_file(pathlib.Path(__file__).parents[1] / "data" / "held-out-office.json")
+    h = coverage(env, _DOOR, _DOOR_RADII)
+    inner, outer = [], []
+    for q, r in zip(_DOOR, _DOOR_RADII, strict=True):
+        vp = oracle.visibility_polygon(env, q)[0]
+        i_gon, o_gon = oracle.disc_polygons(q, r, 1024)
+        inner.append(vp.intersection(i_gon))
+        outer.append(vp.intersection(o_gon))
+    lo, hi = shapely.union_all(inner).area / env.area, shapely.union_all(outer).area / env.area
+    assert lo - 1e-12 <= h <= hi + 1e-12, (lo, h, hi)
+    packed = pack([visibility(env, q) for q in _DOOR], _DOOR_RADII)
+    for i in range(3):
+        rest = [j for j in range(3) if j != i]
+        share = h - coverage(env, [_DOOR[j] for j in rest], [_DOOR_RADII[j] for j in rest])
+        # both are sums of Green's terms over a few hundred m²: 1e-12 of |A| is their round-off (a
+        # stretch handed to the wrong disc, or to neither, shows as 1e-9 to 5e-4 here)
+        assert abs(share - exclusive_area(packed, i, rest, env.diameter)[0] / env.area) < 1e-12

@@ -7,7 +7,12 @@ index or ``FRONTIER``), ``vstart`` (run boundaries), and the centres and radii
 
 The pieces of ∂C_i, segments and arcs, are split at every crossing with the
 other discs' curves, and each sub-piece is classified by testing the points a
-distance ``eps`` to either side of its midpoint.
+distance ``eps`` to either side of its midpoint.  Where another disc's edge runs
+along a piece, within ``eps`` of it (a frontier grazing a wall), the piece is also
+split where that edge crosses the test points' lines
+(:func:`~sim.geometry.kernels.primitives.edge_breaks`), so the two discs agree on
+which of them keeps the stretch, whatever other discs split it; H is then exact but
+for the slivers thinner than ``eps`` between such pieces.
 """
 
 from __future__ import annotations
@@ -20,14 +25,16 @@ import numpy as np
 from sim.geometry.constants import FRONTIER
 from sim.geometry.kernels.clip import clip_ring_disc
 from sim.geometry.kernels.primitives import (
+    COINCIDENT,
     circle_breaks_arc,
     circle_breaks_segment,
     emit_piece,
     in_visibility_disc,
     piece_frame,
+    probe_gap,
     reflex_reach,
     ring_breaks_arc,
-    ring_breaks_segment,
+    ring_breaks_grazing,
     sort_head,
 )
 
@@ -45,6 +52,25 @@ def _covered_by(qx, qy, nbs, upto, cx, cy, cr, V, vstart):
     return False
 
 
+@numba.njit(cache=True, inline="always")
+def _probe_step(mx, my, nlx, nly, nbs, V, vstart, eps):
+    """The side tests' step (along the left normal, length ``eps``), shortened to half the gap to
+    the nearest neighbour edge running along the piece within ``eps`` (:func:`probe_gap`), so that
+    such a sliver is classified by its true side; an edge within ``COINCIDENT``·eps lies on the
+    piece for the tests, and the tie rule decides."""
+    if eps == 0.0:
+        return nlx, nly
+    gap = eps
+    for q in range(nbs.shape[0]):
+        j = nbs[q]
+        gap = min(
+            gap, probe_gap(mx, my, nlx / eps, nly / eps, V, vstart[j], vstart[j + 1], eps, COINCIDENT * eps)
+        )
+    if gap >= eps:
+        return nlx, nly
+    return 0.5 * gap / eps * nlx, 0.5 * gap / eps * nly
+
+
 @numba.njit(cache=True)
 def exposed_one(i, nbs, cx, cy, cr, V, L, vstart, eps):
     """Exposed pieces of ∂C_i: (segments, labels, origin, arcs).
@@ -58,9 +84,9 @@ def exposed_one(i, nbs, cx, cy, cr, V, L, vstart, eps):
     for q in range(nbs.shape[0]):
         j = nbs[q]
         m_edges += vstart[j + 1] - vstart[j]
-    buf = np.empty(4 * nbs.shape[0] + 2 * m_edges + 8)
+    buf = np.empty(4 * nbs.shape[0] + 4 * m_edges + 8)
     big = cx.shape[0] + 1
-    out_seg = np.empty((4 * seg.shape[0] + 2 * m_edges + 8, 2, 2))
+    out_seg = np.empty((4 * seg.shape[0] + 4 * m_edges + 8, 2, 2))
     out_lab = np.empty(out_seg.shape[0], dtype=np.int64)
     out_org = np.empty(out_seg.shape[0], dtype=np.int64)
     n_out = 0
@@ -71,11 +97,13 @@ def exposed_one(i, nbs, cx, cy, cr, V, L, vstart, eps):
         if Lh == 0.0:
             continue
         n = 0
+        grazed = False
         for q in range(nbs.shape[0]):
             j = nbs[q]
             if math.isfinite(cr[j]):
                 n = circle_breaks_segment(P0, P1, Q0, Q1, cx[j], cy[j], cr[j], buf, n)
-            n = ring_breaks_segment(P0, P1, Q0, Q1, V, vstart[j], vstart[j + 1], buf, n)
+            n, grazes = ring_breaks_grazing(P0, P1, Q0, Q1, V, vstart[j], vstart[j + 1], buf, n, eps)
+            grazed = grazed or grazes
         ts = sort_head(buf, n)
         prev = 0.0
         for q in range(n + 1):
@@ -84,8 +112,9 @@ def exposed_one(i, nbs, cx, cy, cr, V, L, vstart, eps):
                 tm = 0.5 * (prev + nxt)
                 mx = P0 + tm * (Q0 - P0)
                 my = P1 + tm * (Q1 - P1)
-                if not _covered_by(mx - nlx, my - nly, nbs, big, cx, cy, cr, V, vstart):
-                    if not _covered_by(mx + nlx, my + nly, nbs, i, cx, cy, cr, V, vstart):
+                sx, sy = _probe_step(mx, my, nlx, nly, nbs, V, vstart, eps) if grazed else (nlx, nly)
+                if not _covered_by(mx - sx, my - sy, nbs, big, cx, cy, cr, V, vstart):
+                    if not _covered_by(mx + sx, my + sy, nbs, i, cx, cy, cr, V, vstart):
                         n_out, last_s, last_t = emit_piece(
                             out_seg,
                             out_lab,

@@ -17,17 +17,22 @@ import numpy as np
 from sim.geometry.constants import EDGE_SLACK, KINK_TURN
 
 __all__ = [
+    "COINCIDENT",
+    "NEAR_PARALLEL",
     "circle_breaks_arc",
     "circle_breaks_segment",
+    "edge_breaks",
     "emit_piece",
     "in_polygon",
     "in_visibility_disc",
     "line_breaks_arc",
     "line_breaks_segment",
     "piece_frame",
+    "probe_gap",
     "push_angle",
     "reflex_reach",
     "ring_breaks_arc",
+    "ring_breaks_grazing",
     "ring_breaks_segment",
     "segment_breaks_arc",
     "segment_distance",
@@ -75,23 +80,106 @@ def line_breaks_segment(P0, P1, Q0, Q1, nx, ny, c, out, n):
 @numba.njit(cache=True)
 def ring_breaks_segment(P0, P1, Q0, Q1, V, s0, s1, out, n):
     """Append t ∈ (0, 1) where P→Q crosses an edge of the ring V[s0:s1]."""
+    n, _ = ring_breaks_grazing(P0, P1, Q0, Q1, V, s0, s1, out, n, 0.0)
+    return n
+
+
+@numba.njit(cache=True)
+def ring_breaks_grazing(P0, P1, Q0, Q1, V, s0, s1, out, n, eps):
+    """:func:`ring_breaks_segment` with the side tests' step ``eps`` (:func:`edge_breaks`): also
+    whether an edge of the ring runs along P→Q within ``eps`` of it without lying on it."""
+    grazed = False
+    k0 = s1 - 1
+    for k in range(s0, s1):
+        n, grazes = edge_breaks(P0, P1, Q0, Q1, V[k0, 0], V[k0, 1], V[k, 0], V[k, 1], eps, out, n)
+        grazed = grazed or grazes
+        k0 = k
+    return n, grazed
+
+
+NEAR_PARALLEL = 1e-2
+"""|sin| of the angle below which an edge counts as running along a piece (:func:`edge_breaks`)."""
+
+COINCIDENT = 1e-6
+"""Of the side tests' step: an edge this near a piece lies on it for the tests (:func:`probe_gap`)."""
+
+
+@numba.njit(cache=True, inline="always")
+def edge_breaks(P0, P1, Q0, Q1, A0, A1, B0, B1, eps, out, n):
+    """Append t ∈ (0, 1) where P→Q crosses the edge A→B; (n, whether the edge grazes the piece).
+
+    With ``eps`` > 0, the side tests' step: an edge that runs along the piece (|sin| below
+    :data:`NEAR_PARALLEL`) within ``eps`` of it but not on it (a frontier grazing a wall from a
+    point a hair off the wall's line) *grazes* it, and the piece is also split where the edge
+    crosses the lines ``eps`` to either side, where the side tests' answer would change.  Each
+    disc whose boundary has such a pair then splits the stretch alike, and steps its tests
+    short of the other edge (:func:`probe_gap`), so the two agree on which of them keeps it.
+    """
     dx = Q0 - P0
     dy = Q1 - P1
+    ex = B0 - A0
+    ey = B1 - A1
+    den = dx * ey - dy * ex
+    wx = A0 - P0
+    wy = A1 - P1
+    if den != 0.0:
+        t = (wx * ey - wy * ex) / den
+        u = (wx * dy - wy * dx) / den
+        if 0.0 < t < 1.0 and -EDGE_SLACK <= u <= 1.0 + EDGE_SLACK:
+            out[n] = t
+            n += 1
+    size = math.hypot(dx, dy)
+    if not (eps > 0.0 and size > 0.0 and abs(den) < NEAR_PARALLEL * size * math.hypot(ex, ey)):
+        return n, False
+    # signed distances of A and B from the piece's line
+    da = (dx * wy - dy * wx) / size
+    db = (dx * (B1 - P1) - dy * (B0 - P0)) / size
+    lo = min(da, db)
+    hi = max(da, db)
+    floor = COINCIDENT * eps
+    grazes = (lo < eps and hi > floor) or (lo < -floor and hi > -eps)
+    if grazes and den != 0.0:
+        nx = -dy / size * eps
+        ny = dx / size * eps
+        for side in (1.0, -1.0):
+            vx = wx - side * nx
+            vy = wy - side * ny
+            t = (vx * ey - vy * ex) / den
+            u = (vx * dy - vy * dx) / den
+            if 0.0 < t < 1.0 and 0.0 <= u <= 1.0:
+                out[n] = t
+                n += 1
+    return n, grazes
+
+
+@numba.njit(cache=True)
+def probe_gap(mx, my, nx, ny, V, s0, s1, eps, floor):
+    """How far the side tests may step from (mx, my) along ±(nx, ny) (a unit normal) before they
+    cross an edge of the ring V[s0:s1] that runs along the piece (:data:`NEAR_PARALLEL`): the
+    nearest such crossing farther than ``floor`` and within ``eps``, or ``eps``.  An edge nearer
+    than ``floor`` (:data:`COINCIDENT` of ``eps``) lies on the piece for the tests (a wall both
+    discs see), and the tie rule decides it at any step.
+
+    A probe that stepped over such an edge would test the wrong side of it: a frontier a hair
+    inside another disc's wall would be taken for the union's boundary.
+    """
+    gap = eps
     k0 = s1 - 1
     for k in range(s0, s1):
         ex = V[k, 0] - V[k0, 0]
         ey = V[k, 1] - V[k0, 1]
-        den = dx * ey - dy * ex
-        if den != 0.0:
-            wx = V[k0, 0] - P0
-            wy = V[k0, 1] - P1
-            t = (wx * ey - wy * ex) / den
-            u = (wx * dy - wy * dx) / den
-            if 0.0 < t < 1.0 and -EDGE_SLACK <= u <= 1.0 + EDGE_SLACK:
-                out[n] = t
-                n += 1
+        size = math.hypot(ex, ey)
+        # along the piece: the edge is nearly normal to the probes' line
+        den = nx * ey - ny * ex
+        if size > 0.0 and abs(nx * ex + ny * ey) < NEAR_PARALLEL * size and den != 0.0:
+            wx = V[k0, 0] - mx
+            wy = V[k0, 1] - my
+            step = (wx * ey - wy * ex) / den
+            u = (wx * ny - wy * nx) / den
+            if floor < abs(step) < gap and 0.0 <= u <= 1.0:
+                gap = abs(step)
         k0 = k
-    return n
+    return gap
 
 
 @numba.njit(cache=True)
