@@ -128,9 +128,12 @@ def edge_breaks(P0, P1, Q0, Q1, A0, A1, B0, B1, eps, out, n):
         if 0.0 < t < 1.0 and -EDGE_SLACK <= u <= 1.0 + EDGE_SLACK:
             out[n] = t
             n += 1
-    size = math.hypot(dx, dy)
-    if not (eps > 0.0 and size > 0.0 and abs(den) < NEAR_PARALLEL * size * math.hypot(ex, ey)):
+    if not eps > 0.0:
         return n, False
+    d2 = dx * dx + dy * dy
+    if not (d2 > 0.0 and den * den < NEAR_PARALLEL * NEAR_PARALLEL * d2 * (ex * ex + ey * ey)):
+        return n, False
+    size = math.sqrt(d2)
     # signed distances of A and B from the piece's line
     da = (dx * wy - dy * wx) / size
     db = (dx * (B1 - P1) - dy * (B0 - P0)) / size
