@@ -452,3 +452,21 @@ def test_a_frontier_grazing_a_wall_is_counted_once():
         # both are sums of Green's terms over a few hundred m²: 1e-12 of |A| is their round-off (a
         # stretch handed to the wrong disc, or to neither, shows as 1e-9 to 5e-4 here)
         assert abs(share - exclusive_area(packed, i, rest, env.diameter)[0] / env.area) < 1e-12
+
+
+def test_a_circle_touching_a_wall_inside_another_disc_is_not_the_boundary():
+    """Robot 0's circle touches the wall y = 10 from 1e-10 below it, inside robot 1's disc, which
+    runs along that wall.  The side tests stepped over the wall from the top of robot 0's circle and
+    took its whole arc inside robot 1 for the union's boundary: H came out 0.287, above the sum of
+    the two discs (0.126 + 0.149).  Against the bracketing 4096-gon overlays (they differ by 8e-8
+    of |A|; 1e-12 is the round-off of the sums)."""
+    from sim.geometry.environment import Environment
+
+    env = Environment([(0, 0), (10, 0), (10, 10), (0, 10)])
+    x = [(5.0, 7.9999999998963105), (4.690016659757521, 8.955657964241368)]
+    r = [2.0, 2.5]
+    h = coverage(env, x, r)
+    brackets = [oracle.disc_polygons(q, ri, 4096) for q, ri in zip(x, r, strict=True)]
+    lo = shapely.union_all([b[0] for b in brackets]).intersection(env.polygon).area / env.area
+    hi = shapely.union_all([b[1] for b in brackets]).intersection(env.polygon).area / env.area
+    assert lo - 1e-12 <= h <= hi + 1e-12, (lo, h, hi)

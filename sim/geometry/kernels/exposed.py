@@ -33,8 +33,8 @@ from sim.geometry.kernels.primitives import (
     piece_frame,
     probe_gap,
     reflex_reach,
-    ring_breaks_arc,
     ring_breaks_grazing,
+    ring_grazes_arc,
     sort_head,
 )
 
@@ -53,19 +53,47 @@ def _covered_by(qx, qy, nbs, upto, cx, cy, cr, V, vstart):
 
 
 @numba.njit(cache=True, inline="always")
-def _probe_step(mx, my, nlx, nly, nbs, V, vstart, eps):
-    """The side tests' step (along the left normal, length ``eps``), shortened to half the gap to
-    the nearest neighbour edge running along the piece within ``eps`` (:func:`probe_gap`), so that
-    such a sliver is classified by its true side; an edge within ``COINCIDENT``·eps lies on the
-    piece for the tests, and the tie rule decides."""
-    if eps == 0.0:
-        return nlx, nly
+def _probe_gap(mx, my, ux, uy, nbs, cx, cy, cr, V, vstart, eps, grazed):
+    """How far the side tests may step from (mx, my) along ±(ux, uy), a unit normal of the piece,
+    before they cross another disc's boundary: its circle, or (if ``grazed``) a polygon edge that
+    runs along the piece (:func:`~sim.geometry.kernels.primitives.probe_gap`); ``eps`` if none is
+    that near.  A boundary nearer than ``COINCIDENT``·eps lies on the piece (a wall two robots see,
+    two equal circles), and the tie rule decides it."""
+    floor = COINCIDENT * eps
     gap = eps
     for q in range(nbs.shape[0]):
         j = nbs[q]
-        gap = min(
-            gap, probe_gap(mx, my, nlx / eps, nly / eps, V, vstart[j], vstart[j + 1], eps, COINCIDENT * eps)
-        )
+        if grazed:
+            gap = min(gap, probe_gap(mx, my, ux, uy, V, vstart[j], vstart[j + 1], eps, floor))
+        if not math.isfinite(cr[j]):
+            continue
+        fx = mx - cx[j]
+        fy = my - cy[j]
+        d2 = fx * fx + fy * fy
+        lo = max(cr[j] - gap, 0.0)
+        if d2 >= (cr[j] + gap) * (cr[j] + gap) or d2 <= lo * lo:
+            continue  # m is farther than gap from the circle
+        # |m + s·u − c_j| = r_j, with |u| = 1
+        b = fx * ux + fy * uy
+        disc = b * b - (d2 - cr[j] * cr[j])
+        if disc >= 0.0:
+            sq = math.sqrt(disc)
+            for step in (-b - sq, -b + sq):
+                if floor < abs(step) < gap:
+                    gap = abs(step)
+    return gap
+
+
+@numba.njit(cache=True, inline="always")
+def _probe_step(mx, my, nlx, nly, nbs, cx, cy, cr, V, vstart, eps, grazed):
+    """The side tests' step (along the left normal, length ``eps``), shortened to half the gap to
+    the nearest other boundary across the probes' line (:func:`_probe_gap`), so that a sliver
+    thinner than ``eps`` (a frontier grazing a wall, a circle touching one) is classified by its
+    true side.  Between two crossings of the boundaries the true side does not change, so each
+    sub-piece is then classified as every point of it, by every disc alike."""
+    if eps == 0.0:
+        return nlx, nly
+    gap = _probe_gap(mx, my, nlx / eps, nly / eps, nbs, cx, cy, cr, V, vstart, eps, grazed)
     if gap >= eps:
         return nlx, nly
     return 0.5 * gap / eps * nlx, 0.5 * gap / eps * nly
@@ -112,7 +140,7 @@ def exposed_one(i, nbs, cx, cy, cr, V, L, vstart, eps):
                 tm = 0.5 * (prev + nxt)
                 mx = P0 + tm * (Q0 - P0)
                 my = P1 + tm * (Q1 - P1)
-                sx, sy = _probe_step(mx, my, nlx, nly, nbs, V, vstart, eps) if grazed else (nlx, nly)
+                sx, sy = _probe_step(mx, my, nlx, nly, nbs, cx, cy, cr, V, vstart, eps, grazed)
                 if not _covered_by(mx - sx, my - sy, nbs, big, cx, cy, cr, V, vstart):
                     if not _covered_by(mx + sx, my + sy, nbs, i, cx, cy, cr, V, vstart):
                         n_out, last_s, last_t = emit_piece(
@@ -142,10 +170,12 @@ def exposed_one(i, nbs, cx, cy, cr, V, L, vstart, eps):
         t0 = arcs[s, 0]
         t1 = arcs[s, 1]
         n = 0
+        grazed = False
         for q in range(nbs.shape[0]):
             j = nbs[q]
             n = circle_breaks_arc(ox, oy, r, t0, t1, cx[j], cy[j], cr[j], buf, n)
-            n = ring_breaks_arc(ox, oy, r, t0, t1, V, vstart[j], vstart[j + 1], buf, n)
+            n, grazes = ring_grazes_arc(ox, oy, r, t0, t1, V, vstart[j], vstart[j + 1], buf, n, eps)
+            grazed = grazed or grazes
         ts = sort_head(buf, n)
         prev = t0
         for q in range(n + 1):
@@ -154,10 +184,11 @@ def exposed_one(i, nbs, cx, cy, cr, V, L, vstart, eps):
                 tm = 0.5 * (prev + nxt)
                 ux = math.cos(tm)
                 uy = math.sin(tm)
-                if not _covered_by(ox + (r + eps) * ux, oy + (r + eps) * uy, nbs, big, cx, cy, cr, V, vstart):
-                    if not _covered_by(
-                        ox + (r - eps) * ux, oy + (r - eps) * uy, nbs, i, cx, cy, cr, V, vstart
-                    ):
+                # radial probes, shortened as for segments (_probe_step)
+                gap = _probe_gap(ox + r * ux, oy + r * uy, ux, uy, nbs, cx, cy, cr, V, vstart, eps, grazed)
+                h = eps if gap >= eps else 0.5 * gap
+                if not _covered_by(ox + (r + h) * ux, oy + (r + h) * uy, nbs, big, cx, cy, cr, V, vstart):
+                    if not _covered_by(ox + (r - h) * ux, oy + (r - h) * uy, nbs, i, cx, cy, cr, V, vstart):
                         out_arc[n_arc, 0] = prev
                         out_arc[n_arc, 1] = nxt
                         n_arc += 1

@@ -34,8 +34,10 @@ __all__ = [
     "ring_breaks_arc",
     "ring_breaks_grazing",
     "ring_breaks_segment",
+    "ring_grazes_arc",
     "segment_breaks_arc",
     "segment_distance",
+    "segment_grazes_arc",
     "sort_head",
     "turn",
     "uncovered_probe",
@@ -110,10 +112,8 @@ def edge_breaks(P0, P1, Q0, Q1, A0, A1, B0, B1, eps, out, n):
 
     With ``eps`` > 0, the side tests' step: an edge that runs along the piece (|sin| below
     :data:`NEAR_PARALLEL`) within ``eps`` of it but not on it (a frontier grazing a wall from a
-    point a hair off the wall's line) *grazes* it, and the piece is also split where the edge
-    crosses the lines ``eps`` to either side, where the side tests' answer would change.  Each
-    disc whose boundary has such a pair then splits the stretch alike, and steps its tests
-    short of the other edge (:func:`probe_gap`), so the two agree on which of them keeps it.
+    point a hair off the wall's line) *grazes* it.  The side tests of such a piece step short of
+    the edge (:func:`probe_gap`): stepping over it, they would test the wrong side.
     """
     dx = Q0 - P0
     dy = Q1 - P1
@@ -141,17 +141,6 @@ def edge_breaks(P0, P1, Q0, Q1, A0, A1, B0, B1, eps, out, n):
     hi = max(da, db)
     floor = COINCIDENT * eps
     grazes = (lo < eps and hi > floor) or (lo < -floor and hi > -eps)
-    if grazes and den != 0.0:
-        nx = -dy / size * eps
-        ny = dx / size * eps
-        for side in (1.0, -1.0):
-            vx = wx - side * nx
-            vy = wy - side * ny
-            t = (vx * ey - vy * ex) / den
-            u = (vx * dy - vy * dx) / den
-            if 0.0 < t < 1.0 and 0.0 <= u <= 1.0:
-                out[n] = t
-                n += 1
     return n, grazes
 
 
@@ -219,6 +208,15 @@ def push_angle(th, t0, t1, out, n):
 @numba.njit(cache=True)
 def segment_breaks_arc(ox, oy, r, t0, t1, ax, ay, bx, by, out, n):
     """Append the angles in (t0, t1) at which the segment a→b meets the circle (o, r)."""
+    n, _ = segment_grazes_arc(ox, oy, r, t0, t1, ax, ay, bx, by, out, n, 0.0)
+    return n
+
+
+@numba.njit(cache=True, inline="always")
+def segment_grazes_arc(ox, oy, r, t0, t1, ax, ay, bx, by, out, n, eps):
+    """:func:`segment_breaks_arc`, and whether the segment touches the circle to within ``eps``: its
+    line within ``eps`` of r from o, the foot of the perpendicular on the segment (the side tests of
+    the arc then step short of it, :func:`probe_gap`)."""
     px = ax - ox
     py = ay - oy
     ex = bx - ax
@@ -232,16 +230,27 @@ def segment_breaks_arc(ox, oy, r, t0, t1, ax, ay, bx, by, out, n):
         for u in ((-b - sq) / a, (-b + sq) / a):
             if -EDGE_SLACK <= u <= 1.0 + EDGE_SLACK:
                 n = push_angle(math.atan2(py + u * ey, px + u * ex), t0, t1, out, n)
-    return n
+    # disc = a (r² − d²), d the distance of o from the line: |d − r| < eps where |disc| < 2 r eps a
+    grazes = eps > 0.0 and a > 0.0 and abs(disc) < 2.0 * r * eps * a and 0.0 <= -b <= a
+    return n, grazes
 
 
 @numba.njit(cache=True)
 def ring_breaks_arc(ox, oy, r, t0, t1, V, s0, s1, out, n):
+    n, _ = ring_grazes_arc(ox, oy, r, t0, t1, V, s0, s1, out, n, 0.0)
+    return n
+
+
+@numba.njit(cache=True)
+def ring_grazes_arc(ox, oy, r, t0, t1, V, s0, s1, out, n, eps):
+    """:func:`ring_breaks_arc`, and whether an edge of the ring touches the circle to within ``eps``."""
+    grazed = False
     k0 = s1 - 1
     for k in range(s0, s1):
-        n = segment_breaks_arc(ox, oy, r, t0, t1, V[k0, 0], V[k0, 1], V[k, 0], V[k, 1], out, n)
+        n, grazes = segment_grazes_arc(ox, oy, r, t0, t1, V[k0, 0], V[k0, 1], V[k, 0], V[k, 1], out, n, eps)
+        grazed = grazed or grazes
         k0 = k
-    return n
+    return n, grazed
 
 
 @numba.njit(cache=True)
