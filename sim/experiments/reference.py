@@ -30,6 +30,7 @@ import controllers
 from sim.experiments import sweep
 from sim.experiments.scenario import schema
 from sim.geometry import Environment
+from sim.geometry.environment import FARTHEST
 from sim.io import atomic_write_text
 
 __all__ = [
@@ -305,7 +306,11 @@ def environment_reference() -> str:
         "",
         "The rings must form a valid polygon: every fault is refused with a one-line message that "
         "names the file, the ring and the vertex or edge.  The robots see A's boundary as walls: a "
-        "hole is an obstacle that blocks sight, as an inward notch of the outer ring does.",
+        "hole is an obstacle that blocks sight, as an inward notch of the outer ring does.  Rings "
+        "that touch at a point (pinches) are valid.  A ring more than "
+        f"{FARTHEST:g} times its own extent from (0, 0) is refused: double precision no longer "
+        "resolves it there (a map in UTM coordinates sits about 1e5 extents out and is fine); "
+        "translate such a map nearer the origin.",
         "",
     ]
     return "\n".join(lines)

@@ -28,7 +28,7 @@ from sim.geometry.arcs import signed_area, vertex_turns
 from sim.geometry.cleaning import Cleaning, clean_ring, drop_straight, explain_invalid, split_at_touches
 from sim.io import file_problem
 
-__all__ = ["Cleaning", "Environment", "InvalidEnvironment"]
+__all__ = ["FARTHEST", "Cleaning", "Environment", "InvalidEnvironment"]
 
 
 def _segments_cross(p1, p2, q1, q2) -> bool:
