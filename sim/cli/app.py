@@ -132,8 +132,9 @@ def _main(argv: list[str]) -> int:
         return interrupted_code()
     except BrokenPipeError:
         return 0
-    except SystemError:
-        # a stop signal that landed inside compiled (numba) code surfaces as a SystemError
+    except Exception:
+        # a stop signal handled inside compiled code surfaces as another error: a SystemError
+        # from numba, an ImportError from an extension that was starting up
         if stop_signal() is None:
             raise
         say(f"{PROG}: interrupted")

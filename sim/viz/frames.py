@@ -65,6 +65,7 @@ from sim.viz.raster import RasterOverlays, floor_mask, region_outlines
 from sim.viz.shapes import cell_triangles, ring_mesh, simplify_indices
 from sim.viz.style import RASTER_MIN_ROBOTS, RenderStyle, fitted_size, strip_rows, view_of
 from sim.world import build
+from sim.world.mjcf import load_mujoco
 
 __all__ = [
     "CAMERA_NAME",
@@ -251,7 +252,7 @@ class FrameRenderer:
 
     def _compile(self, model_xml: str, rings: bool = True) -> None:
         """Compile ``model_xml`` with the top-down camera (and the ring meshes) added, render settings cut."""
-        import mujoco  # lazy: importing sim.viz must not load MuJoCo (or pick its GL back end)
+        mujoco = load_mujoco()  # lazy: importing sim.viz must not load MuJoCo (or pick its GL back end)
 
         W, H = self.size
         spec = mujoco.MjSpec.from_string(model_xml)

@@ -62,7 +62,7 @@ from sim.errors import InvalidParameter, InvalidRobots, RunFailure, WorldError
 from sim.geometry import Density, Environment, cells, coverage, effective_radii, max_coverage
 from sim.geometry.visibility import visibilities
 from sim.io import atomic_write_text
-from sim.world.mjcf import DEFAULT_OPTIONS, MJCFOptions, build, check_robots, resolved
+from sim.world.mjcf import DEFAULT_OPTIONS, MJCFOptions, build, check_robots, load_mujoco, resolved
 from sim.world.raycast import RaySensor
 from sim.world.recording import FiredEvent, Recording
 from sim.world.walls import WallGuard, hold_on_boundary
@@ -286,7 +286,7 @@ class World:
         config: WorldConfig = DEFAULT_CONFIG,
         events: Schedule | tuple[RobotEvent, ...] = (),
     ):
-        import mujoco  # lazy: importing sim.world (scenario checks, sim.viz) must not load MuJoCo
+        mujoco = load_mujoco()
 
         if not isinstance(config, WorldConfig):
             raise InvalidParameter(f"config must be a WorldConfig, got {type(config).__name__}")

@@ -63,6 +63,7 @@ import numpy as np
 
 from sim.errors import InvalidParameter, InvalidRobots
 from sim.geometry import Environment
+from sim.io import held_signals
 from sim.world.colours import robot_colors
 from sim.world.pieces import Boxes, edge_boxes
 from sim.world.robots import (
@@ -92,6 +93,7 @@ __all__ = [
     "build",
     "check_robots",
     "default_body_radius",
+    "load_mujoco",
     "resolved",
     "wall_pieces",
 ]
@@ -112,6 +114,19 @@ iterations at a different relative precision on every scale."""
 _WALL_CONTYPE, _WALL_CONAFFINITY = 1, 2
 
 _RAY_SURFACES = ("plane", "mesh")
+
+
+def load_mujoco():
+    """``import mujoco``, with the stop signals held (:func:`sim.io.held_signals`).
+
+    MuJoCo's extension runs Python while it starts; a SIGINT or SIGTERM handled in there
+    makes the import fail ("ImportError: initialization failed", a traceback and exit 1),
+    or vanishes inside it, and the run goes on.  Held, the signal stops the command as soon
+    as the import is done.  Later imports are the cached module and cost nothing.
+    """
+    with held_signals():
+        import mujoco  # lazy: importing sim.world (scenario checks, sim.viz) must not load MuJoCo
+    return mujoco
 
 
 @dataclass(frozen=True)

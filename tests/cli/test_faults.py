@@ -253,3 +253,58 @@ def test_file_size_limit_during_a_sweep_then_resume(tmp_path):
     assert len(errors) == 1 and "Traceback" not in err, err
     assert not list(out.rglob(".*.tmp*"))
     assert_resumes(spec, out, tmp_path, finished_keys(out))
+
+
+def _failing_after_a_stop(signalled: bool):
+    """A command whose work fails the way an extension does when a stop signal is handled inside
+    its start-up (MuJoCo's: "ImportError: initialization failed")."""
+    import argparse
+
+    from sim.io import graceful_stop
+
+    def handler(args):
+        if signalled:
+            with graceful_stop():  # the first signal in a graceful stop is recorded, not raised
+                os.kill(os.getpid(), signal.SIGTERM)
+                time.sleep(0.01)
+        raise ImportError("initialization failed")
+
+    parser = argparse.ArgumentParser()
+    parser.set_defaults(handler=handler)
+    return parser
+
+
+def test_an_error_after_a_stop_signal_is_reported_as_the_stop(monkeypatch, capsys):
+    """Under load a SIGTERM during `import mujoco` came out as a traceback and exit 1: after a stop
+    signal, the error it caused is the interruption (exit 143), and without one it is raised."""
+    from sim.cli import app
+
+    monkeypatch.setattr(app, "build_parser", lambda: _failing_after_a_stop(True))
+    assert app.main([]) == 143
+    assert "interrupted" in capsys.readouterr().err
+    monkeypatch.setattr(app, "build_parser", lambda: _failing_after_a_stop(False))
+    with pytest.raises(ImportError):
+        app.main([])
+
+
+def test_a_stop_signal_during_the_mujoco_import_stops_after_it():
+    """A SIGTERM while MuJoCo's extension starts: held, it is raised once the import is done (before,
+    it could fail the import, or vanish).  A fresh interpreter, so that the import is real."""
+    code = (
+        "import os, signal, sys, threading\n"
+        "from sim.io import stop_handlers\n"
+        "from sim.world.mjcf import load_mujoco\n"
+        "with stop_handlers():\n"
+        "    threading.Timer(0.05, os.kill, (os.getpid(), signal.SIGTERM)).start()\n"
+        "    try:\n"
+        "        load_mujoco()\n"
+        "    except KeyboardInterrupt:\n"
+        "        print('stopped after import' if 'mujoco._specs' in sys.modules else 'stopped during')\n"
+    )
+    env = dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
+    done = subprocess.run(
+        [sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True, timeout=WAIT
+    )
+    assert done.returncode == 0, done.stderr
+    # the import takes ~0.3 s; were it over before the timer, nothing is printed and the test says so
+    assert done.stdout.strip() == "stopped after import", (done.stdout, done.stderr)
