@@ -450,7 +450,7 @@ def test_a_frontier_grazing_a_wall_is_counted_once():
         rest = [j for j in range(3) if j != i]
         share = h - coverage(env, [_DOOR[j] for j in rest], [_DOOR_RADII[j] for j in rest])
         # both are sums of Green's terms over a few hundred m²: 1e-12 of |A| is their round-off (a
-        # stretch handed to the wrong disc, or to neither, shows as 1e-9 to 5e-4 here)
+        # stretch handed to the wrong disc, or to neither, showed as 3e-11 to 4.9e-4 here)
         assert abs(share - exclusive_area(packed, i, rest, env.diameter)[0] / env.area) < 1e-12
 
 

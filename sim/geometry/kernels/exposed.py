@@ -7,12 +7,11 @@ index or ``FRONTIER``), ``vstart`` (run boundaries), and the centres and radii
 
 The pieces of ∂C_i, segments and arcs, are split at every crossing with the
 other discs' curves, and each sub-piece is classified by testing the points a
-distance ``eps`` to either side of its midpoint.  Where another disc's edge runs
-along a piece, within ``eps`` of it (a frontier grazing a wall), the piece is also
-split where that edge crosses the test points' lines
-(:func:`~sim.geometry.kernels.primitives.edge_breaks`), so the two discs agree on
-which of them keeps the stretch, whatever other discs split it; H is then exact but
-for the slivers thinner than ``eps`` between such pieces.
+distance ``eps`` to either side of its midpoint.  Those tests step at most half
+way to another disc's boundary that crosses their line within ``eps`` (a frontier
+grazing a wall, a circle touching one; :func:`_probe_step`): stepping over it they
+would test the wrong side.  Between two crossings the true side does not change,
+so every disc classifies a shared stretch alike, whatever other discs split it.
 """
 
 from __future__ import annotations
@@ -112,9 +111,9 @@ def exposed_one(i, nbs, cx, cy, cr, V, L, vstart, eps):
     for q in range(nbs.shape[0]):
         j = nbs[q]
         m_edges += vstart[j + 1] - vstart[j]
-    buf = np.empty(4 * nbs.shape[0] + 4 * m_edges + 8)
+    buf = np.empty(4 * nbs.shape[0] + 2 * m_edges + 8)
     big = cx.shape[0] + 1
-    out_seg = np.empty((4 * seg.shape[0] + 4 * m_edges + 8, 2, 2))
+    out_seg = np.empty((4 * seg.shape[0] + 2 * m_edges + 8, 2, 2))
     out_lab = np.empty(out_seg.shape[0], dtype=np.int64)
     out_org = np.empty(out_seg.shape[0], dtype=np.int64)
     n_out = 0
