@@ -17,7 +17,7 @@ import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sim.geometry.union import Density, coverage, gaussian_mixture, max_coverage
+from sim.geometry.union import Density, coverage, exposed_boundary, gaussian_mixture, max_coverage, pack
 from sim.geometry.visibility import visibility, visibility_disc
 from tests.support import oracle
 from tests.support.catalogue import environment, point_cases, points
@@ -287,6 +287,21 @@ def test_unlimited_radii_cover_the_union_of_visibility_polygons():
     env, pos, radii = _scenario("spiral_unlimited")
     union = shapely.union_all([_ref_vp(env.name, q) for q in pos])
     assert coverage(env, pos, radii) == pytest.approx(union.area / env.area, rel=1e-9)
+
+
+def test_crossing_shadows_in_a_pillar_hall_are_all_counted():
+    """Two robots' pillar shadows cross in O(nm) places, so the union's boundary has more pieces
+    than robot i's disc has edges: the kernel's output grows instead of dropping them."""
+    env = environment("pillars")
+    pos = [(0.5, 0.5), (4.5, 4.5), (7.5, 0.5)]
+    radii = [math.inf] * 3
+    packed = pack([visibility(env, q) for q in pos], radii)
+    ex = exposed_boundary(packed, 0, [1, 2], scale=env.diameter)
+    # more pieces than the first buffer holds (robot 0's edges + 8): the growth is exercised
+    assert len(ex.segments) > packed.vstart[1] - packed.vstart[0] + 8
+    union = shapely.union_all([_ref_vp("pillars", q) for q in pos])
+    # both are exact; shapely's overlay rounds each of its ~1000 vertices once
+    assert coverage(env, pos, radii) == pytest.approx(union.area / env.area, rel=1e-12)
 
 
 def test_max_coverage_formula():

@@ -163,3 +163,15 @@ def test_lemma5_when_an_arc_runs_past_two_pi():
         x = uniform_points(env, 12, rng)
         r = rng.uniform(0.05, 0.15, 12)
         assert abs(sum(ci.area for ci in cells(env, x, r)) / env.area - coverage(env, x, r)) <= LEMMA5_TOL
+
+
+@pytest.mark.parametrize("radii", [[math.inf] * 3, [3.0, 4.0, 5.0]], ids=["unlimited", "limited"])
+def test_cells_of_crossing_pillar_shadows_match_the_overlay(radii):
+    """Cells with more boundary pieces than candidate edges (crossing shadows of 49 pillars)."""
+    env = next(c.env for c in CASES if c.name == "pillars")
+    pos = [(0.5, 0.5), (4.5, 4.5), (7.5, 0.5)]
+    fast = cells(env, pos, radii)
+    for i in range(3):
+        # GEOS rounds each overlay vertex once: 1e-9 relative to |A| is far above that
+        assert abs(fast[i].area - cell_by_overlay(env, i, pos, radii).area) <= 1e-9 * env.area
+    assert abs(sum(c.area for c in fast) / env.area - coverage(env, pos, radii)) <= LEMMA5_TOL

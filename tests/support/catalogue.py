@@ -158,6 +158,17 @@ def _zigzag(teeth=20):
     return Environment(bottom + top, name="zigzag")
 
 
+def _pillars():
+    # A hall with a 7 x 7 grid of square pillars: many holes, and rows of pillar edges on common lines,
+    # so that the shadows of two robots cross in O(nm) places (more union pieces than edges)
+    holes = [
+        [(cx - 0.15, cy - 0.15), (cx + 0.15, cy - 0.15), (cx + 0.15, cy + 0.15), (cx - 0.15, cy + 0.15)]
+        for cx in range(1, 8)
+        for cy in range(1, 8)
+    ]
+    return Environment([(0, 0), (8, 0), (8, 8), (0, 8)], holes=holes, name="pillars")
+
+
 def _star(n=320, seed=20150501):
     rng = np.random.default_rng(seed)
     gaps = rng.uniform(0.5, 1.0, n)
@@ -216,6 +227,7 @@ ENVIRONMENTS = {
     "collinear": _collinear,
     "zigzag": _zigzag,
     "star": _star,
+    "pillars": _pillars,
 }
 
 
@@ -302,6 +314,15 @@ _POINTS = {
         "edge_straight": (6.0, 1.0),
         "edge": (6.0, 0.5),
         "edge_bottom": (0.5, 0.0),
+    },
+    "pillars": {
+        "interior": (0.5, 0.5),
+        "interior_middle": (4.5, 4.5),
+        "hole_edge": (4.0, 3.85),
+        "hole_corner": (3.15, 2.85),
+        "edge": (8.0, 2.5),
+        "graze": (0.0, 0.85),  # along y = 0.85 the ray runs along the bottom edges of a row of seven pillars
+        "graze_diagonal": (0.05, 0.05),  # the ray along (1, 1) meets the first pillar head-on at its corner
     },
     "zigzag": {
         "interior": (5.0, 1.5),

@@ -34,6 +34,7 @@ from sim.geometry.kernels.primitives import (
     reflex_reach,
     ring_breaks_grazing,
     ring_grazes_arc,
+    room_for_piece,
     sort_head,
 )
 
@@ -113,7 +114,7 @@ def exposed_one(i, nbs, cx, cy, cr, V, L, vstart, eps):
         m_edges += vstart[j + 1] - vstart[j]
     buf = np.empty(4 * nbs.shape[0] + 2 * m_edges + 8)
     big = cx.shape[0] + 1
-    out_seg = np.empty((4 * seg.shape[0] + 2 * m_edges + 8, 2, 2))
+    out_seg = np.empty((seg.shape[0] + 8, 2, 2))  # grown as needed (room_for_piece)
     out_lab = np.empty(out_seg.shape[0], dtype=np.int64)
     out_org = np.empty(out_seg.shape[0], dtype=np.int64)
     n_out = 0
@@ -142,6 +143,7 @@ def exposed_one(i, nbs, cx, cy, cr, V, L, vstart, eps):
                 sx, sy = _probe_step(mx, my, nlx, nly, nbs, cx, cy, cr, V, vstart, eps, grazed)
                 if not _covered_by(mx - sx, my - sy, nbs, big, cx, cy, cr, V, vstart):
                     if not _covered_by(mx + sx, my + sy, nbs, i, cx, cy, cr, V, vstart):
+                        out_seg, out_lab, out_org = room_for_piece(out_seg, out_lab, out_org, n_out)
                         n_out, last_s, last_t = emit_piece(
                             out_seg,
                             out_lab,

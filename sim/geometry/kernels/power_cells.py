@@ -25,6 +25,7 @@ from sim.geometry.kernels.primitives import (
     piece_frame,
     ring_breaks_arc,
     ring_breaks_segment,
+    room_for_piece,
     segment_distance,
     sort_head,
 )
@@ -183,8 +184,8 @@ def _cell_segments(i, nbs, mode, bx, by, bc, cx, cy, cr, V, vstart, eps, shared_
     r = cr[i]
     nn = nbs.shape[0]
     nc = cand.shape[0]
-    buf, m_edges = _break_buffer(i, nbs, vstart)
-    out_seg = np.empty((4 * nc + 2 * m_edges + 8, 2, 2))
+    buf, _ = _break_buffer(i, nbs, vstart)
+    out_seg = np.empty((nc + 8, 2, 2))  # grown as needed (room_for_piece)
     out_lab = np.empty(out_seg.shape[0], dtype=np.int64)
     out_org = np.empty(out_seg.shape[0], dtype=np.int64)
     n_out = 0
@@ -221,6 +222,7 @@ def _cell_segments(i, nbs, mode, bx, by, bc, cx, cy, cr, V, vstart, eps, shared_
                     ) and not _on_emitted(out_seg, n_out, mx, my, Q0 - P0, Q1 - P1, min_len):
                         w = _owner(mx - nlx, my - nly, nbs, cx, cy, cr, V, vstart)
                         lab_here = shared_base - w if w >= 0 else clab[s]
+                        out_seg, out_lab, out_org = room_for_piece(out_seg, out_lab, out_org, n_out)
                         n_out, last_s, last_t = emit_piece(
                             out_seg, out_lab, out_org, n_out, last_s, last_t,
                             s, prev, nxt, P0, P1, Q0, Q1, lab_here, corg[s],

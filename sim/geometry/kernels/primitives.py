@@ -35,6 +35,7 @@ __all__ = [
     "ring_breaks_grazing",
     "ring_breaks_segment",
     "ring_grazes_arc",
+    "room_for_piece",
     "segment_breaks_arc",
     "segment_distance",
     "segment_grazes_arc",
@@ -331,13 +332,13 @@ def emit_piece(out_seg, out_lab, out_org, n_out, last_s, last_t, s, prev, nxt, P
     """Append the sub-piece t ∈ [prev, nxt] of piece s (P→Q), merging it into the previous
     output when that one is the adjacent sub-piece of the same piece with the same label.
     Endpoints at t = 0 and t = 1 are copied, not recomputed, so input vertices stay exact.
-    Returns the updated (n_out, last_s, last_t)."""
+    The caller makes room first (:func:`room_for_piece`).  Returns the updated (n_out, last_s, last_t)."""
     x1 = Q0 if nxt == 1.0 else P0 + nxt * (Q0 - P0)
     y1 = Q1 if nxt == 1.0 else P1 + nxt * (Q1 - P1)
     if n_out > 0 and last_s == s and last_t == prev and out_lab[n_out - 1] == label:
         out_seg[n_out - 1, 1, 0] = x1
         out_seg[n_out - 1, 1, 1] = y1
-    elif n_out < out_seg.shape[0]:
+    else:
         out_seg[n_out, 0, 0] = P0 if prev == 0.0 else P0 + prev * (Q0 - P0)
         out_seg[n_out, 0, 1] = P1 if prev == 0.0 else P1 + prev * (Q1 - P1)
         out_seg[n_out, 1, 0] = x1
@@ -346,6 +347,25 @@ def emit_piece(out_seg, out_lab, out_org, n_out, last_s, last_t, s, prev, nxt, P
         out_org[n_out] = origin
         n_out += 1
     return n_out, s, nxt
+
+
+@numba.njit(cache=True)
+def room_for_piece(out_seg, out_lab, out_org, n_out):
+    """The output arrays of :func:`emit_piece`, copied into arrays twice as long when they are full.
+
+    The union of two star-shaped polygons can have O(nm) boundary pieces, more than any
+    buffer sized by counting edges, so the buffers grow instead of dropping a piece.
+    """
+    if n_out < out_seg.shape[0]:
+        return out_seg, out_lab, out_org
+    size = 2 * n_out + 8
+    seg = np.empty((size, 2, 2))
+    lab = np.empty(size, dtype=out_lab.dtype)
+    org = np.empty(size, dtype=out_org.dtype)
+    seg[:n_out] = out_seg[:n_out]
+    lab[:n_out] = out_lab[:n_out]
+    org[:n_out] = out_org[:n_out]
+    return seg, lab, org
 
 
 @numba.njit(cache=True)
