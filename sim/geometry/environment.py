@@ -260,10 +260,13 @@ class Environment:
         e = self.edges
         a, b = e[:, 0], e[:, 1]
         ab = b - a
-        t = np.clip(((x - a[:, 0]) * ab[:, 0] + (y - a[:, 1]) * ab[:, 1]) / (ab**2).sum(1), 0.0, 1.0)
-        dx = a[:, 0] + t * ab[:, 0] - x
-        dy = a[:, 1] + t * ab[:, 1] - y
-        return float(np.sqrt((dx * dx + dy * dy).min()))
+        ax, ay = x - a[:, 0], y - a[:, 1]
+        t = (ax * ab[:, 0] + ay * ab[:, 1]) / (ab**2).sum(1)
+        # beside an edge, the distance to its line from the cross product: 0 for a point on an
+        # axis-parallel wall, where the foot a + t·ab would be rounded off the point
+        beside = np.abs(ax * ab[:, 1] - ay * ab[:, 0]) / np.hypot(ab[:, 0], ab[:, 1])
+        ends = np.minimum(np.hypot(ax, ay), np.hypot(x - b[:, 0], y - b[:, 1]))
+        return float(np.where((t > 0.0) & (t < 1.0), beside, ends).min())
 
     def check_inside(self, point, what: str = "point") -> tuple[float, float]:
         """Return ``point`` as floats, or raise :class:`~sim.errors.InvalidInput` naming it if it is not in A."""

@@ -26,6 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from sim.geometry import Environment
+from sim.geometry.constants import LENGTH_TOL
 
 __all__ = [
     "BODY_CLEARANCE",
@@ -98,10 +99,11 @@ def default_body_radius(env: Environment, positions=()) -> float:
     0.00695
     """
     radius = BODY_FRACTION * env.diameter
+    on_wall = LENGTH_TOL * env.diameter  # a start on a slanted wall is rounded a few ulps off it
     for p in np.asarray(positions, dtype=float).reshape(-1, 2):
         if env.contains(p):
             d = env.boundary_distance(p)
-            if d > 0:
+            if d > on_wall:
                 radius = min(radius, BODY_CLEARANCE * d)
     return radius
 

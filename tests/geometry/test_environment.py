@@ -175,6 +175,17 @@ def test_boundary_distance_hand_values():
     assert env.boundary_distance((2.5, 2.25)) == pytest.approx(math.hypot(0.5, 0.5), rel=1e-15)
 
 
+def test_boundary_distance_is_zero_on_an_axis_parallel_wall():
+    """A point on a wall is at distance 0, not a rounding of the foot of its perpendicular.
+
+    On the edge (0, 8) → (0, 0) of the pillar hall, the foot of (0, 0.85) came out
+    0.8500000000000005 (3.3e-16 away), so the point counted as strictly inside A.
+    """
+    env = next(c.env for c in CASES if c.name == "pillars")
+    for q in [(0.0, 0.85), (0.0, 7.15), (8.0, 0.3), (3.3, 0.0), (4.0, 3.85), (3.85, 6.1)]:
+        assert env.boundary_distance(q) == 0.0, q
+
+
 @settings(max_examples=25, deadline=None)
 @given(env=environments())
 def test_boundary_distance_agrees_with_shapely(env):

@@ -134,6 +134,16 @@ def test_the_default_body_radius_fits_a_start_next_to_a_wall(tmp_path, contact):
     assert default_body_radius(s.env, [(6.0, 2.0)]) == pytest.approx(0.006 * s.env.diameter, rel=1e-15)
 
 
+def test_a_start_on_a_slanted_wall_does_not_shrink_the_default_body():
+    """A start on a slanted wall lies a few ulps off it (1.2e-16 here), and lowered the body
+    radius to BODY_CLEARANCE times that, 4e-18: a start on ∂A must not lower it at all."""
+    env = Environment([(0.1, 0.3), (3.7, 1.1), (2.3, 4.9), (-1.3, 3.1)])
+    a, b = np.array([0.1, 0.3]), np.array([3.7, 1.1])
+    on_wall = [a + t * (b - a) for t in np.linspace(0.05, 0.95, 40)]
+    assert max(env.boundary_distance(p) for p in on_wall) > 0.0  # rounded off the wall, not on it
+    assert default_body_radius(env, on_wall) == default_body_radius(env)
+
+
 def test_a_point_robot_may_start_on_the_boundary():
     env = Environment([(0, 0), (4, 0), (4, 2), (0, 2)])
     world = World(env, [(1.0, 0.0), (2.0, 1.0)], [0.5, 0.5], controllers.make("visibility-power"))

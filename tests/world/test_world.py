@@ -15,6 +15,7 @@ from controllers.base import communication_neighbours, effective_radii
 from sim.geometry.union import coverage
 from sim.world.loop import Recording, World, WorldConfig, WorldError
 from sim.world.mjcf import MJCFOptions, resolved
+from sim.world.walls import HOLD_SLACK
 from tests.support.catalogue import CASES, environment
 
 
@@ -75,13 +76,15 @@ def test_one_second_of_random_commands_keeps_robots_in_A_without_warnings(case, 
     cfg = WorldConfig(sim_dt=0.005, ctrl_dt=0.05, mjcf=MJCFOptions(contact=contact))
     world = World(env, x, np.full(6, 0.3 * env.diameter), law, config=cfg)
     touched = on_boundary = False
+    # held on ∂A: at the foot of the perpendicular, nudged inward by at most ten HOLD_SLACK steps
+    held = 10 * HOLD_SLACK * (float(np.abs(env.vertices).max()) + env.diameter)
     for _ in range(20):  # 20 control steps of 0.05 s: one simulated second
         p = world.step()
         touched |= world.data.ncon > 0
         for i, q in enumerate(p):
             assert env.contains(q), f"robot {i} at {q} is outside A"
             d = env.boundary_distance(q)
-            on_boundary |= d == 0
+            on_boundary |= d <= held
             if contact == "body":
                 # contacts are soft: a robot hitting a wall at speed v sinks in by about v · timeconst
                 # (0.2 diam/s · 0.01 s = 0.002 diam, a third of its body radius 0.006 diam); half the
