@@ -24,9 +24,11 @@ hull, no volume check, so a map of any size and any offset compiles).  The joins
   other: they close the wedge that close to its tip, and the thick boxes wall it behind them.
 
 A box may reach across a thin part of the complement into another part of A (a thin obstacle, a
-narrow hole).  Its thickness is then cut to stay ``m`` away from every edge but its own and its
-neighbours' (the candidates come from an STR-tree over the edges): boxes from both sides of a thin
-obstacle meet in the middle.  No box comes closer than m to A.
+narrow hole, the wall between a room and a corridor).  Where it meets another edge beside its own
+edge, its thickness is cut to stay ``m`` away from it: boxes from both sides of a thin obstacle meet
+in the middle.  Where it meets one only in its join, past an end of its own edge, it is shortened
+instead, to stop ``m`` before it (the join's work is done by the box of the next edge, which is cut
+the same way).  The candidates come from an STR-tree over the edges.  No box comes closer than m to A.
 """
 
 from __future__ import annotations
@@ -135,7 +137,7 @@ def edge_boxes(rings, margin: float, thickness: float, pocket: float = np.inf) -
     hi = length[owner] + _end_shift(sin1[owner], cos1[owner], margin, np.maximum(t, 0.0))
     # a box thinned below the thickness of its joins keeps them (a thinner box with the same ends
     # lies inside the thicker one, so it is as clear of A and joins as well)
-    t = _clear_of_others(a, nxt, prev, owner, lo, hi, u[owner], n[owner], margin, t)
+    t, lo, hi = _clear_of_others(a, nxt, prev, owner, lo, hi, u[owner], n[owner], margin, t)
     # a box must lie behind its own edge: one shortened past the far end of its edge (and extended
     # beyond it) would float free of ∂A, where the clearance test cannot see it
     keep = (t > 1e-9 * thickness) & (hi - lo > 0) & (lo < length[owner]) & (hi > 0)
@@ -145,7 +147,18 @@ def edge_boxes(rings, margin: float, thickness: float, pocket: float = np.inf) -
 
 
 def _clear_of_others(a, nxt, prev, owner, lo, hi, u, n, margin, t):
-    """Thicknesses cut so that no box comes within ``margin`` of an edge but its own and its neighbours'."""
+    """(thicknesses, starts, ends) cut so that no box comes within ``margin`` of an edge but its own and
+    its neighbours'.
+
+    An edge met only where a box runs on past an end of its own edge (its join with the next edge,
+    up to m + t long) shortens the box to stop ``margin`` before it; the box still covers its whole
+    edge.  An edge met beside the box's own edge thins the box instead.
+
+    .. versionchanged:: 0.1.0
+       A box is shortened where only its join meets another edge.  Thinning it there removed the
+       whole side wall of a room whose join reached across a wall thinner than m + t into the
+       corridor beyond (66 m of the bundled office's walls).
+    """
     tt = np.maximum(t, 0.0)
     ao = a[owner]
     boxes = Boxes(
@@ -162,23 +175,35 @@ def _clear_of_others(a, nxt, prev, owner, lo, hi, u, n, margin, t):
     mine = (ej == k) | (ej == prev[k]) | (ej == nxt[k])
     pk, ej = pk[~mine], ej[~mine]
     if not len(pk):
-        return t
-    # In box j's frame (along u from its edge's start, offset s along n): the part of edge e within
-    # the box's length, widened by the margin on both sides, starts at offset s_min; a box no thicker
-    # than s_min − 2m keeps the margin from it (by at most m more than it must).
+        return t, lo, hi
+    # In box j's frame (l along u from its edge's start, s along n): the part of edge e inside the
+    # box widened by the margin, l in [lo - m, hi + m] and s in [0, t + 2m] (clipped slab by slab)
     u_j, n_j, base = u[pk], n[pk], ao[pk]
     p, q = a[ej] - base, a[nxt[ej]] - base
     lp, lq = np.einsum("ij,ij->i", p, u_j), np.einsum("ij,ij->i", q, u_j)
     sp, sq = np.einsum("ij,ij->i", p, n_j), np.einsum("ij,ij->i", q, n_j)
-    lo_j, hi_j = lo[pk] - margin, hi[pk] + margin
-    dl = lq - lp
-    flat = dl == 0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ta, tb = (lo_j - lp) / dl, (hi_j - lp) / dl
-    t0 = np.where(flat, 0.0, np.maximum(0.0, np.minimum(ta, tb)))
-    t1 = np.where(flat, 1.0, np.minimum(1.0, np.maximum(ta, tb)))
-    meets = np.where(flat, (lo_j <= lp) & (lp <= hi_j), t0 <= t1)
+    t0, t1 = np.zeros(len(pk)), np.ones(len(pk))
+    for v0, v1, low, high in (
+        (lp, lq, lo[pk] - margin, hi[pk] + margin),
+        (sp, sq, 0.0, tt[pk] + 2.0 * margin),
+    ):
+        dv = v1 - v0
+        flat = dv == 0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ta, tb = (low - v0) / dv, (high - v0) / dv
+        inside = (low <= v0) & (v0 <= high)
+        t0 = np.where(flat, np.where(inside, t0, 1.0), np.maximum(t0, np.minimum(ta, tb)))
+        t1 = np.where(flat, np.where(inside, t1, 0.0), np.minimum(t1, np.maximum(ta, tb)))
+    meets = t0 <= t1
+    l0, l1 = lp + t0 * (lq - lp), lp + t1 * (lq - lp)
+    l_min, l_max = np.minimum(l0, l1), np.maximum(l0, l1)
     s_min = np.minimum(sp + t0 * (sq - sp), sp + t1 * (sq - sp))
-    t = t.copy()
-    np.minimum.at(t, pk[meets], s_min[meets] - 2.0 * margin)
-    return t
+    own = np.linalg.norm(a[nxt[owner[pk]]] - base, axis=1)  # the length of box j's own edge
+    past_end = meets & (l_min - margin >= own)
+    before_start = meets & ~past_end & (l_max + margin <= 0.0)
+    beside = meets & ~past_end & ~before_start
+    t, lo, hi = t.copy(), lo.copy(), hi.copy()
+    np.minimum.at(hi, pk[past_end], l_min[past_end] - margin)
+    np.maximum.at(lo, pk[before_start], l_max[before_start] + margin)
+    np.minimum.at(t, pk[beside], s_min[beside] - 2.0 * margin)
+    return t, lo, hi

@@ -109,6 +109,16 @@ def _rooms():
     return Environment(_union_of_boxes(boxes), name="rooms")
 
 
+def _millimetre_corridor():
+    # a 40 m corridor 1.2 m wide in millimetres, three 3 m rooms above it through 900 mm doors in
+    # 150 mm walls: long and thin (aspect 33), coordinates of order 1e4
+    boxes = [(0.0, 0.0, 40000.0, 1200.0)]
+    for x0 in (2000.0, 18500.0, 36000.0):
+        boxes.append((x0, 1350.0, x0 + 3000.0, 4350.0))
+        boxes.append((x0 + 1050.0, 1200.0, x0 + 1950.0, 1350.0))
+    return Environment(_union_of_boxes(boxes), name="mm_corridor")
+
+
 def _one_hole():
     return Environment(
         [(0, 0), (4, 0), (4, 3), (0, 3)], holes=[[(1, 1), (2, 1), (2, 1.75), (1, 1.75)]], name="one_hole"
@@ -222,6 +232,7 @@ ENVIRONMENTS = {
     "comb": _comb,
     "spiral": _spiral,
     "rooms": _rooms,
+    "mm_corridor": _millimetre_corridor,
     "one_hole": _one_hole,
     "holes": _holes,
     "collinear": _collinear,
@@ -285,6 +296,15 @@ _POINTS = {
         "reflex": (1.75, 1.0),
         "edge": (1.875, 0.75),
         "graze": (0.0, 0.75),  # along y = 0.75: the door's lower edge and its two reflex corners
+    },
+    "mm_corridor": {
+        "interior": (700.0, 600.0),
+        "interior_room": (20000.0, 2850.0),
+        "interior_door": (3500.0, 1275.0),
+        "reflex": (3050.0, 1200.0),
+        "edge": (25000.0, 0.0),
+        "graze": (0.0, 1200.0),  # along y = 1200 the ray runs past the jambs of all three doors
+        "vertex": (40000.0, 1200.0),
     },
     "one_hole": {
         "interior": (3.0, 1.5),
