@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import pathlib
 
 import mujoco
 import numpy as np
@@ -11,6 +12,7 @@ import shapely
 from hypothesis import HealthCheck, given, settings
 from shapely.geometry import Polygon
 
+from sim.experiments.scenario import ASSETS
 from sim.geometry.environment import Environment
 from sim.world.colours import robot_colors
 from sim.world.mjcf import (
@@ -113,6 +115,16 @@ def _check_walls(env, options=DEFAULT_OPTIONS):
 @pytest.mark.parametrize("case", CASES, ids=str)
 def test_catalogue_environment_compiles_with_exact_faces_and_convex_walls(case):
     _check_walls(case.env)
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in (ASSETS / "environments").glob("*.json")))
+def test_bundled_environment_walls_are_closed(name):
+    """The bundled maps and the held-out office: rooms behind walls thinner than the wall band."""
+    _check_walls(Environment.from_file(ASSETS / "environments" / name))
+
+
+def test_held_out_office_walls_are_closed():
+    _check_walls(Environment.from_file(pathlib.Path(__file__).parents[1] / "data" / "held-out-office.json"))
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
