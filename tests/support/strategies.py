@@ -109,6 +109,30 @@ def environments(draw, holes=True, max_holes=3):
 
 
 @st.composite
+def offices(draw):
+    """A corridor with rooms off one or both sides, behind walls of any thickness through one door each,
+    at any scale and offset: walls often thinner than the MJCF wall band (0.02 diam(A))."""
+    rooms = draw(st.integers(1, 4))
+    wall = draw(st.floats(0.005, 0.2))  # of a room's side
+    door = draw(st.floats(0.1, 0.6))
+    corridor = draw(st.floats(0.2, 1.0))
+    boxes = [(0.0, 0.0, float(rooms), corridor)]
+    for i in range(rooms):
+        x0, x1 = i + wall / 2, i + 1 - wall / 2
+        at = draw(st.floats(x0 + door / 2, x1 - door / 2))
+        boxes += [
+            (x0, corridor + wall, x1, corridor + 1.0),
+            (at - door / 2, corridor, at + door / 2, corridor + wall),
+        ]
+        if draw(st.booleans()):
+            boxes += [(x0, -1.0, x1, -wall), (at - door / 2, -wall, at + door / 2, 0.0)]
+    ring = np.array(shapely.union_all([shapely.box(*b) for b in boxes]).simplify(0).exterior.coords[:-1])
+    scale = 10.0 ** draw(st.floats(-2.0, 4.0))
+    offset = np.array(draw(st.tuples(st.floats(-5.0, 5.0), st.floats(-5.0, 5.0))))
+    return Environment((ring + offset) * scale, name="office")
+
+
+@st.composite
 def points_in(draw, env, kinds=("interior", "vertex", "edge")):
     """A point of A, labelled: ``(kind, (x, y))`` with kind in ``kinds``.
 

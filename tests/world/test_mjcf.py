@@ -29,7 +29,7 @@ from sim.world.raycast import cast, crosscheck
 from tests.support import oracle
 from tests.support.catalogue import CASES, environment
 from tests.support.pinches import PINCHES, pinch_domain, pinch_points
-from tests.support.strategies import environments
+from tests.support.strategies import environments, offices
 
 
 def _compile(xml):
@@ -102,12 +102,14 @@ def _check_walls(env, options=DEFAULT_OPTIONS):
         assert p.distance(env.polygon) >= res.margin * (1 - 1e-6) - 1e-14 * np.abs(env.vertices).max()
     # the pieces close every path from A through the walls
     assert _free_reach(env, pieces, res) < 1.0
-    # behind the middle of every edge, just past the margin, there is a wall
+    # behind the middle of every edge, just past the margin, there is a wall (unless that point is
+    # within the margin of A: behind an edge shorter than the margin, as a jog of an ulp, it can be)
     union = shapely.union_all(pieces)
     for a, b in env.edges:
         d = (b - a) / np.linalg.norm(b - a)
-        q = 0.5 * (a + b) + res.margin * 1.01 * np.array([d[1], -d[0]])
-        assert union.distance(shapely.Point(q)) <= 1e-12 * scale
+        q = shapely.Point(0.5 * (a + b) + res.margin * 1.01 * np.array([d[1], -d[0]]))
+        if env.polygon.distance(q) >= res.margin:
+            assert union.distance(q) <= 1e-12 * scale
     assert model.geom_size.dtype == np.float64
     return model
 
@@ -130,6 +132,13 @@ def test_held_out_office_walls_are_closed():
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(environments(holes=True))
 def test_random_polygons_with_holes_compile(env):
+    _check_walls(env)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(offices())
+def test_random_offices_with_thin_walls_compile_closed(env):
+    """Rooms behind walls thinner than the band: 15 of 60 such offices were open before the join fix."""
     _check_walls(env)
 
 
