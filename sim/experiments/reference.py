@@ -30,6 +30,7 @@ import controllers
 from sim.experiments import sweep
 from sim.experiments.scenario import schema
 from sim.geometry import Environment
+from sim.geometry.constants import ON_BOUNDARY
 from sim.geometry.environment import FARTHEST
 from sim.io import atomic_write_text
 
@@ -311,6 +312,12 @@ def environment_reference() -> str:
         f"{FARTHEST:g} times its own extent from (0, 0) is refused: double precision no longer "
         "resolves it there (a map in UTM coordinates sits about 1e5 extents out and is fine); "
         "translate such a map nearer the origin.",
+        "",
+        "Repeated vertices are dropped, and so are straight ones (the ring goes straight on through "
+        "them, exactly).  Two consecutive vertices closer than "
+        f"{ON_BOUNDARY:g} of the map's scale (its largest |coordinate| plus its extent) are one vertex: "
+        "such a jog, where two walls miss lining up by an ulp, is below what the visibility sweep "
+        "resolves.  `python -m sim import` reports what it dropped from a floor plan.",
         "",
     ]
     return "\n".join(lines)

@@ -6,14 +6,17 @@ outside each other, and rings may touch each other at single points as long
 as the interior stays connected.  Floor plans are full of such points, where
 two walls meet at a corner.  Before the check each ring is cleaned:
 
-* repeated consecutive vertices (and a closing vertex) are dropped;
+* repeated consecutive vertices (and a closing vertex) are dropped, and so is a vertex closer to
+  the one before it than :data:`~sim.geometry.constants.ON_BOUNDARY` of the map's scale (a jog of an
+  ulp where two walls nearly line up): the visibility sweep cannot tell such vertices apart, and
+  translated to a query point they round to one;
 * straight vertices (the ring goes straight on through them, exactly) are dropped;
 * where a vertex of one ring lies inside an edge of another ring (a touching
   point), that edge is split there, so that every touching point is a vertex
   of every ring through it.  Visibility then sees each such *pinch* as a
   vertex shared by two or more rings (see :mod:`sim.geometry.visibility`).
 
-The point set A is never changed.  Decisions that must be exact (a vertex on
+Otherwise the point set A is never changed.  Decisions that must be exact (a vertex on
 an edge, a straight vertex) use exact orientation tests: a floating-point
 filter with a :class:`fractions.Fraction` fallback.
 
@@ -41,6 +44,7 @@ __all__ = [
     "clean_ring",
     "drop_straight",
     "explain_invalid",
+    "merge_close",
     "orientation",
     "split_at_touches",
 ]
@@ -145,6 +149,24 @@ def clean_ring(coords, where: str) -> tuple[np.ndarray, int]:
     if distinct < 3:
         raise InvalidEnvironment(f"{where}: needs at least 3 distinct vertices, has {distinct}")
     return ring, n_in - len(ring)
+
+
+def merge_close(ring: np.ndarray, tol: float) -> tuple[np.ndarray, int]:
+    """Drop each vertex within ``tol`` of the last vertex kept (cyclically); (ring, how many dropped).
+
+    Examples
+    --------
+    >>> ring = np.array([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.1, 1.0), (0.15 - 0.05, 1.0), (0.0, 1.0)])
+    >>> merge_close(ring, 1e-14)[1]  # 0.09999999999999999 and 0.1 are one vertex
+    1
+    """
+    keep = [0]
+    for k in range(1, len(ring)):
+        if np.hypot(*(ring[k] - ring[keep[-1]])) > tol:
+            keep.append(k)
+    while len(keep) > 1 and np.hypot(*(ring[keep[-1]] - ring[0])) <= tol:
+        keep.pop()
+    return ring[keep], len(ring) - len(keep)
 
 
 def drop_straight(ring: np.ndarray) -> tuple[np.ndarray, int]:

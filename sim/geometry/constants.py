@@ -24,6 +24,7 @@ __all__ = [
     "LENGTH_TOL",
     "LIMITED_FULL_SHARE",
     "LIMITED_MIN_VERTICES",
+    "ON_BOUNDARY",
     "TANGENT_TOL",
     "TOUCH_TOL",
     "TWO_PI",
@@ -37,6 +38,11 @@ CLOSURE = -2
 neither a wall nor a frontier (see ``sim.geometry.kernels.local_sweep``)."""
 
 TWO_PI = 2.0 * math.pi
+
+ON_BOUNDARY = 1e-14
+"""Times (max |coordinate| + diam(A)): a point this close to ∂A is on it for the visibility sweep, a few
+ulps above the rounding of coordinates translated to the query point; two vertices this close are one
+vertex (cleaning merges them, since the sweep cannot tell them apart)."""
 
 LENGTH_TOL = 1e-9
 """Times diam(A): the side tests step this far off a boundary piece, and a point this close to a

@@ -25,7 +25,15 @@ from shapely.geometry import Polygon
 
 from sim.errors import InvalidEnvironment, InvalidInput
 from sim.geometry.arcs import signed_area, vertex_turns
-from sim.geometry.cleaning import Cleaning, clean_ring, drop_straight, explain_invalid, split_at_touches
+from sim.geometry.cleaning import (
+    Cleaning,
+    clean_ring,
+    drop_straight,
+    explain_invalid,
+    merge_close,
+    split_at_touches,
+)
+from sim.geometry.constants import ON_BOUNDARY
 from sim.io import file_problem
 
 __all__ = ["FARTHEST", "Cleaning", "Environment", "InvalidEnvironment"]
@@ -99,10 +107,20 @@ def _check_resolved(ring: np.ndarray, where: str) -> None:
         )
 
 
-def _ring(coords, env_name: str, ring_name: str) -> tuple[np.ndarray, int, int]:
-    """One ring, cleaned and checked: (ring, repeated vertices dropped, straight vertices dropped)."""
+def _ring(coords, env_name: str, ring_name: str, merge: float | None = None) -> tuple[np.ndarray, int, int]:
+    """One ring, cleaned and checked: (ring, repeated vertices dropped, straight vertices dropped).
+
+    Vertices within ``merge`` of each other count as repeated (default: ON_BOUNDARY of the ring's
+    own scale, max |coordinate| + extent, which is the map's for the outer ring).
+    """
     where = f"{env_name}: {ring_name}"
     ring, repeated = clean_ring(coords, where)
+    if merge is None:
+        merge = ON_BOUNDARY * (float(np.abs(ring).max()) + float(np.ptp(ring, axis=0).max()))
+    ring, close = merge_close(ring, merge)
+    repeated += close
+    if len(ring) < 3:
+        raise InvalidEnvironment(f"{where}: needs at least 3 distinct vertices, has {len(ring)}")
     centred = ring - ring.mean(axis=0)
     if np.linalg.matrix_rank(centred) < 2:
         raise InvalidEnvironment(f"{where}: has zero area (all vertices collinear)")
@@ -171,12 +189,14 @@ class Environment:
         if self.units is not None and (not isinstance(self.units, str) or not self.units.strip()):
             raise InvalidEnvironment(f"{where}: units must be a non-empty string, got {self.units!r}")
         outer, repeated, straight = _ring(self.outer, where, "outer ring")
+        # the outer ring holds every hole: its scale is the map's (the sweep's, see ON_BOUNDARY)
+        merge = ON_BOUNDARY * (float(np.abs(outer).max()) + float(np.ptp(outer, axis=0).max()))
         given = [outer]  # as given (before orienting), so that messages count vertices as the input does
         if signed_area(outer) < 0:
             outer = outer[::-1].copy()
         holes = []
         for h, hole in enumerate(self.holes):
-            ring, rep, st = _ring(hole, where, f"hole {h}")
+            ring, rep, st = _ring(hole, where, f"hole {h}", merge)
             repeated += rep
             straight += st
             given.append(ring)

@@ -66,7 +66,7 @@ import shapely.ops
 
 from sim.errors import InvalidInput, InvalidRobots
 from sim.geometry.arcs import signed_area
-from sim.geometry.constants import CLOSURE, FRONTIER, LIMITED_FULL_SHARE, LIMITED_MIN_VERTICES
+from sim.geometry.constants import CLOSURE, FRONTIER, LIMITED_FULL_SHARE, LIMITED_MIN_VERTICES, ON_BOUNDARY
 from sim.geometry.discs import ArcRegion, clip_rings_to_disc, star_disc
 from sim.geometry.environment import Environment
 from sim.geometry.kernels import grid_build, in_closed_domain, limited_sweeps, sweep
@@ -133,7 +133,7 @@ def _arrays(env: Environment) -> _Arrays:
         # 1e-14 relative (1e-12 for vertices, see kernels.sweep): a few ulps above the rounding of
         # inputs such as edge midpoints, and small enough that the jump of VP at a reflex vertex
         # is blurred only for points closer to it than that.
-        arrays = _Arrays(vertices, np.concatenate(nxt), np.concatenate(prv), 1e-14 * scale)
+        arrays = _Arrays(vertices, np.concatenate(nxt), np.concatenate(prv), ON_BOUNDARY * scale)
         _ARRAYS[env] = arrays
     return arrays
 

@@ -39,7 +39,7 @@ import numba
 import numpy as np
 
 from sim.errors import InvalidInput
-from sim.geometry.constants import FRONTIER, LENGTH_TOL
+from sim.geometry.constants import FRONTIER, LENGTH_TOL, ON_BOUNDARY
 from sim.geometry.densities import Density, arcs_integral, segments_integral
 from sim.geometry.kernels import (
     exclusive_pieces,
@@ -186,7 +186,7 @@ def ring_arrays(vis: Visibility):
 @numba.njit(cache=True)
 def _ring_links(v):
     """(next, previous, tolerance) of the ring ``v``; the tolerance is the one the sweep uses for a
-    domain (:mod:`sim.geometry.visibility`): 1e-14 of its scale, max |coordinate| + its widest extent."""
+    domain (:mod:`sim.geometry.visibility`): ON_BOUNDARY of its scale, max |coordinate| + its widest extent."""
     k = v.shape[0]
     nxt = np.empty(k, dtype=np.int64)
     prv = np.empty(k, dtype=np.int64)
@@ -201,7 +201,7 @@ def _ring_links(v):
             lo[c] = min(lo[c], v[a, c])
             hi[c] = max(hi[c], v[a, c])
     span = max(hi[0] - lo[0], hi[1] - lo[1]) if k else 0.0
-    return nxt, prv, 1e-14 * (big + span)
+    return nxt, prv, ON_BOUNDARY * (big + span)
 
 
 @numba.njit(cache=True)

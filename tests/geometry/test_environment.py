@@ -11,6 +11,7 @@ import pytest
 from hypothesis import given, settings
 from shapely.geometry import Point, mapping
 
+from sim.geometry.constants import ON_BOUNDARY
 from sim.geometry.environment import Environment, InvalidEnvironment
 from tests.support import oracle
 from tests.support.catalogue import BAD_FILES, BAD_INPUTS, CASES, point_cases
@@ -46,6 +47,26 @@ def test_closing_and_repeated_vertices_are_dropped():
     assert env.outer.tolist() == [[0, 0], [1, 0], [1, 1], [0, 1]]
     hole = Environment([(0, 0), (4, 0), (4, 4), (0, 4)], [[(1, 1), (1, 2), (1, 2), (2, 2), (1, 1)]])
     assert len(hole.holes[0]) == 3
+
+
+def _jogged_office(jog: float) -> Environment:
+    """A corridor, a door and a room whose left walls miss lining up by ``jog`` (0.1 - jog against 0.1)."""
+    x = 0.1 - jog
+    ring = [(0.2, 1.0), (0.2, 1.2), (0.9, 1.2), (0.9, 2.0), (0.1, 2.0), (0.1, 1.2), (x, 1.2), (x, 1.0)]
+    return Environment([*ring, (0, 1), (0, 0), (1, 0), (1, 1)], name="jog")
+
+
+@pytest.mark.parametrize("jog", [0.1 - (0.15 - 0.05), 1e-16, 1e-15, 2e-14])
+def test_vertices_closer_than_the_sweep_resolves_are_merged(jog):
+    """A jog of an ulp (0.15 - 0.05 = 0.09999999999999999 beside 0.1) is a valid ring, but
+    translated to a query point its two vertices round to one, and the sweep divided by zero
+    at 783 of 1402 points; vertices within ON_BOUNDARY·scale (scale 4 here: 4e-14) are one."""
+    env = _jogged_office(jog)
+    merged = jog <= ON_BOUNDARY * 4.0
+    assert len(env.outer) == 12 - merged
+    assert env.cleaning.repeated == merged
+    # the point set moves by at most the jog: |A| within jog · (the jog's edge, 0.2 long)
+    assert abs(env.area - 1.66) <= 0.2 * jog + 1e-15
 
 
 def test_collinear_vertices_are_dropped_and_reported():

@@ -257,3 +257,19 @@ def test_a_point_a_few_ulps_from_a_door_jamb_sees_its_neighbours_polygon(side):
     limits = [oracle.visibility_polygon(env, q)[0].area for q in beside if env.contains(q)]
     assert min(abs(area - a) for a in limits) <= 1e-9 * env.area
     assert env.polygon.buffer(1e-9).contains(visibility_polygon(env, p))
+
+
+def test_visibility_beside_a_jog_of_an_ulp_matches_the_oracle():
+    """Two walls that miss lining up by an ulp (0.15 - 0.05 against 0.1): the sweep divided by zero at
+    most points before such vertices were merged; now every point gets the oracle's polygon."""
+    x = 0.15 - 0.05
+    ring = [(0.2, 1.0), (0.2, 1.2), (0.9, 1.2), (0.9, 2.0), (0.1, 2.0), (0.1, 1.2), (x, 1.2), (x, 1.0)]
+    env = Environment([*ring, (0, 1), (0, 0), (1, 0), (1, 1)], name="jog")
+    rng = np.random.default_rng(3)
+    pts = [p for p in rng.uniform(0.0, 2.0, (400, 2)) if env.contains(p)]
+    pts += [p for p in np.array([0.1, 1.2]) + rng.normal(0.0, 1e-3, (40, 2)) if env.contains(p)]
+    assert len(pts) > 150
+    for p in pts:
+        vp = visibility_polygon(env, p)
+        # both exact; shapely rounds each overlay vertex once
+        assert vp.area == pytest.approx(oracle.visibility_polygon(env, p)[0].area, rel=1e-9, abs=1e-12)

@@ -569,8 +569,9 @@ def in_closed_domain(px, py, V, nxt, tol):
                 inside = not inside
         ex = bx - ax
         ey = by - ay
-        t = -(ax * ex + ay * ey) / (ex * ex + ey * ey)
-        t = min(1.0, max(0.0, t))
+        ll = ex * ex + ey * ey
+        # an edge an ulp long can round to no length relative to p: its nearest point is its start
+        t = 0.0 if ll == 0.0 else min(1.0, max(0.0, -(ax * ex + ay * ey) / ll))
         cx = ax + t * ex
         cy = ay + t * ey
         if cx * cx + cy * cy <= tol2:
