@@ -268,7 +268,10 @@ class FrameRenderer:
         cam = spec.worldbody.add_camera(name=CAMERA_NAME)
         cam.pos = [float(self._center[0]), float(self._center[1]), 2.0 * self.recording.env.diameter + 1.0]
         cam.quat = [1.0, 0.0, 0.0, 0.0]
-        cam.fovy = float(self._extent)
+        # An orthographic camera's fovy is the view's height in length units, which the compiler
+        # refuses at 180 or more (a map in millimetres, a 200 m plan): compile with a placeholder
+        # and set the height on the model (the renderer reads it from there).
+        cam.fovy = 1.0
         cam.proj = mujoco.mjtProjection.mjPROJ_ORTHOGRAPHIC
         self._ring_of = {}
         finite = sorted({float(r) for r in self.radii if math.isfinite(r)}) if rings else []
@@ -283,6 +286,7 @@ class FrameRenderer:
             self.model = spec.compile()
         except Exception as exc:
             raise RenderError(f"cannot compile the model for rendering: {exc}") from None
+        self.model.cam_fovy[self.model.camera(CAMERA_NAME).id] = float(self._extent)
         self.data = mujoco.MjData(self.model)
         self.poser = RobotPoser(self.model, self.n)
         self._option = mujoco.MjvOption()

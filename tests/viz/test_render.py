@@ -348,3 +348,22 @@ def test_render_video_with_worker(tmp_path):
     stats = render_video(REC, tmp_path / "w.mp4", fps=10, size=(320, 160), worker=True)
     assert stats.frames == 11 and stats.cell_frames == stats.rendered == 11
     assert [p.name for p in tmp_path.iterdir()] == ["w.mp4"]
+
+
+@needs_gl
+@pytest.mark.parametrize("scale", [1e3, 1e5])
+def test_a_map_in_millimetres_renders_as_the_same_map_in_metres(scale):
+    """The top camera is orthographic, its fovy the view's height in length units: MuJoCo's compiler
+    refused 180 or more, so no map taller than 180 units (millimetres, a 200 m plan) rendered."""
+    from sim.viz.render import FrameRenderer
+
+    big = Rec(
+        Environment(ENV.outer * scale, name="strip"), REC.radii * scale, REC.times, REC.positions * scale
+    )
+    style = RenderStyle(hud=False)
+    with FrameRenderer(REC, size=SIZE, style=style) as fr:
+        small_img = fr.render(10).astype(int)
+    with FrameRenderer(big, size=SIZE, style=style) as fr:
+        big_img = fr.render(10).astype(int)
+    # the same picture up to the rounding of a few edge pixels (colour levels, anti-aliasing)
+    assert np.mean(np.abs(big_img - small_img) > LEVELS) < 0.01
