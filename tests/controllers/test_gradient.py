@@ -26,7 +26,7 @@ from tests.support.catalogue import CASES
 from tests.support.oracle import central_differences
 from tests.support.robots import random_configuration
 
-H_STEP = 1e-6  # central differences: truncation ~h² and round-off ~1e-16/h, both ≪ 1e-4
+H_STEP = 1e-6  # times diam(A): central differences' truncation ~h² and round-off ~1e-16/h, both ≪ 1e-4
 AGREE = 1e-4  # the required relative agreement of ∂H/∂x_i with the central differences
 
 
@@ -91,7 +91,7 @@ def _check(configs, density_of=None):
     for name, env, x, r in configs:
         density = density_of(env) if density_of else None
         g = gradient(env, x, r, density)
-        fd = _fd(env, x, r, density, H_STEP)
+        fd = _fd(env, x, r, density, H_STEP * env.diameter)
         results.append((name, env, x, r, density, g, fd, _relative_error(g, fd, env)))
     return results
 
@@ -235,6 +235,6 @@ def test_plain_callable_density_is_normalised_and_differentiated():
     x = np.array([(0.23, 0.27), (0.71, 0.22), (0.26, 1.03)])
     r = np.array([0.31, 0.26, 0.37])
     g = gradient(env, x, r, phi)
-    fd = _fd(env, x, r, phi, H_STEP)
+    fd = _fd(env, x, r, phi, H_STEP * env.diameter)
     assert _relative_error(g, fd, env) <= AGREE
     assert 0 < coverage(env, x, r, phi) < 1
