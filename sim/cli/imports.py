@@ -40,9 +40,10 @@ def add_commands(sub) -> None:
         "import",
         help="floor plan (ROS map .yaml, .dxf, .svg) -> environment JSON",
         description="Turn a floor plan into an environment file: a ROS map_server map (YAML naming a PGM "
-        "or PNG image; free pixels traced on the pixel grid), a DXF drawing (closed polylines and LINEs "
-        "chained into rings) or an SVG drawing (paths, polygons, rects; y flipped to point up).  The free "
-        "region is one connected component: the one holding --seed, or the largest.  The output records "
+        "or PNG image; free pixels traced on the pixel grid), a DXF drawing (polylines and LINEs: "
+        "wall outlines, double-line walls, loose lines) or an SVG drawing (paths, polygons, rects; y flipped "
+        "to point up).  The free region is one region the drawn lines enclose (a drawing) or one connected "
+        "component of free pixels (a map): the one holding --seed, or the largest.  The output records "
         "the units, the source and the options.  GeoJSON and WKT environments need no import.",
     )
     p.add_argument("plan", type=Path, help="the floor plan: .yaml (ROS map), .dxf or .svg")

@@ -246,14 +246,18 @@ def test_dxf_layer_filter_and_unknown_layer(tmp_path):
     assert walls_only.area == pytest.approx(200 - 6, rel=1e-12) and not walls_only.holes
     with pytest.raises(InvalidEnvironment, match=r"unknown layer\(s\) \['DOORS'\]"):
         import_plan(path, PlanOptions(layers=("DOORS",)))
-    # NOTES holds an open line: with every layer it leaves a dangling end, named in the error
-    with pytest.raises(InvalidEnvironment, match=r"open outline: the line end at \((0|20), -2\) meets no"):
-        import_plan(path)
+    # NOTES holds a dimension line outside the outline: with every layer it encloses nothing, and is counted
+    every = import_plan(path, PlanOptions(tolerance=1e-4))
+    assert every.env.area == pytest.approx(200 - 6 - 4 - math.pi, abs=(2.8e-4 + 1e-4) * 2 * math.pi)
+    assert every.source["dangling_lines"] == 1
 
 
 def test_dxf_open_chain_scale_and_units(tmp_path):
-    with pytest.raises(InvalidEnvironment, match="open outline"):
-        import_plan(_dxf(tmp_path, lines_open=True), PlanOptions(layers=("WALLS",)))
+    # the wall drawn as LINEs left open at its top encloses nothing: the room flows into it, and
+    # its two sides are counted as dangling (its foot lies on the outline)
+    leaky = import_plan(_dxf(tmp_path, lines_open=True), PlanOptions(layers=("WALLS",)))
+    assert leaky.env.area == pytest.approx(200, rel=1e-12)
+    assert leaky.source["dangling_lines"] == 2
     mm = _dxf(tmp_path, insunits=4)
     assert import_plan(mm, PlanOptions(layers=("WALLS",))).env.units == "mm"
     # rescaled: $INSUNITS no longer names the world unit, so none is claimed unless given
@@ -261,6 +265,62 @@ def test_dxf_open_chain_scale_and_units(tmp_path):
     assert scaled.env.units is None
     assert scaled.env.area == pytest.approx(194e-6, rel=1e-12)
     assert import_plan(mm, PlanOptions(layers=("WALLS",), scale=0.001, units="m")).env.units == "m"
+
+
+def _double_line_office(tmp_path, gap=0.0):
+    """A 20 m x 10 m office in millimetres drawn as an architect would: the outer wall as two closed
+    outlines 200 mm apart, every inner wall a closed 150 mm rectangle, the corridor walls overlapping
+    the room walls at their T-junctions, 900 mm doors; one wall's end stops ``gap`` short of its
+    neighbour.  Returns (path, the free region by shapely: the inner outline minus the walls)."""
+    doc = ezdxf.new("R2010")
+    doc.header["$INSUNITS"] = 4
+    msp = doc.modelspace()
+    walls = []
+
+    def rect(x0, y0, x1, y1, wall=True):
+        msp.add_lwpolyline([(x0, y0), (x1, y0), (x1, y1), (x0, y1)], close=True)
+        if wall:
+            walls.append(shapely.box(x0, y0, x1, y1))
+
+    rect(0, 0, 20000, 10000, wall=False)
+    rect(200, 200, 19800, 9800, wall=False)
+    for x in (5000, 10000, 15000):
+        rect(x, 200, x + 150, 4000)
+        rect(x, 6000, x + 150, 9800 - gap)
+    xs = [200, 2000, 2900, 7000, 7900, 12000, 12900, 17000, 17900, 19800]
+    for y0, y1 in ((3850, 4000), (6000, 6150)):
+        for a, b in zip(xs[0::2], xs[1::2], strict=True):
+            rect(a, y0, b, y1)
+    path = tmp_path / "double.dxf"
+    doc.saveas(path)
+    free = shapely.box(200, 200, 19800, 9800).difference(shapely.union_all(walls))
+    return path, free
+
+
+def test_dxf_double_line_walls_overlapping_at_t_junctions(tmp_path):
+    """The even-odd rule took the 200 mm band between the two outlines for the free region, and freed
+    every overlap of two walls; the region the lines enclose around the seed is the office's floor."""
+    path, free = _double_line_office(tmp_path)
+    for seed in [(1000.0, 5000.0), (12000.0, 8000.0), None]:  # the corridor, a room, the largest
+        plan = import_plan(path, PlanOptions(seed=seed))
+        assert plan.env.area == pytest.approx(free.area, rel=1e-12)
+        assert plan.env.polygon.symmetric_difference(free).area <= 1e-9 * free.area
+        assert plan.env.units == "mm"
+
+
+@pytest.mark.parametrize(("short", "area", "dangling"), [(0.004, 30.0, 0), (0.02, 60.0, 1)])
+def test_dxf_a_line_stopping_short_within_the_tolerance_is_joined(tmp_path, short, area, dangling):
+    """A LINE across a 10 x 6 room that stops ``short`` of the far wall: within the 0.01 tolerance it
+    is joined to the wall and splits the room in two; beyond it, it encloses nothing."""
+    doc = ezdxf.new("R2010")
+    msp = doc.modelspace()
+    msp.add_lwpolyline([(0, 0), (10, 0), (10, 6), (0, 6)], close=True)
+    msp.add_line((5, 0), (5, 6 - short))
+    path = tmp_path / "split.dxf"
+    doc.saveas(path)
+    plan = import_plan(path, PlanOptions(seed=(2.0, 3.0), tolerance=0.01))
+    assert plan.env.area == pytest.approx(area, rel=1e-12)
+    assert plan.source["dangling_lines"] == dangling
 
 
 # -- SVG ---------------------------------------------------------------------------------------------------

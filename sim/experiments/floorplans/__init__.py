@@ -4,9 +4,9 @@ Reading and tracing files is input handling, so it lives here (layer 4, which ma
 and ezdxf); the domain it produces is an ordinary :class:`~sim.geometry.Environment`.
 
 ==================  ==============================================================
-``plan``            options, the result, the even-odd region and component choice
+``plan``            options, the result, the faces of a drawing and the choice of one
 ``occupancy``       ROS map_server maps (YAML + PGM/PNG), traced on the pixel grid
-``dxf``             DXF drawings via ezdxf: closed polylines, chained LINEs, layers
+``dxf``             DXF drawings via ezdxf: polylines, LINEs, layers
 ``svg``             SVG paths (lines and curves), polygons, rects, transforms
 ==================  ==============================================================
 

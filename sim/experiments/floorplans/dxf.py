@@ -1,10 +1,10 @@
-"""DXF drawings (read with ezdxf): closed polylines and LINE entities chained into rings, by layer.
+"""DXF drawings (read with ezdxf): the faces that polylines and LINE entities enclose, by layer.
 
 From the model space, on the chosen layers (default all): LWPOLYLINE and POLYLINE (bulges, i.e.
 arcs, flattened to chords within the tolerance), LINE, and open polylines.  Closed polylines are
-rings; lines and open polylines are joined end to end into rings (ends closer than the tolerance
-meet).  The free region is the even-odd region of all rings (the outline minus what is drawn
-inside it), and one connected component of it is kept: the one holding the seed, or the largest.
+rings; lines and open polylines are lines, an end closer than the tolerance to another line joined
+to it.  The free region is one face of that linework (:func:`~sim.experiments.floorplans.plan.drawn_faces`):
+the one holding the seed, or the largest.
 DXF coordinates are already world coordinates (y up), times ``scale``; ``$INSUNITS`` gives the unit.
 """
 
@@ -21,9 +21,8 @@ from sim.experiments.floorplans.plan import (
     PlanOptions,
     choose_component,
     default_name,
+    drawn_faces,
     environment_of,
-    region_of_rings,
-    snap_chains,
 )
 
 __all__ = ["INSUNITS", "read_dxf"]
@@ -109,10 +108,10 @@ def read_dxf(path, options: PlanOptions = DEFAULT_OPTIONS) -> Plan:
             closed.append(pts[:-1] if len(pts) > 1 and np.array_equal(pts[0], pts[-1]) else pts)
         else:
             pieces.append(pts)
-    rings = closed + snap_chains(pieces, tol, str(path))
-    rings = [options.scale * np.asarray(r, dtype=float) for r in rings if len(r) >= 3]
-    region = region_of_rings(rings, str(path))
-    comp = choose_component(region, options.seed, str(path))
+    rings = [options.scale * np.asarray(r, dtype=float) for r in closed if len(r) >= 3]
+    lines = [options.scale * np.asarray(p, dtype=float) for p in pieces]
+    faces, dangling = drawn_faces(rings, lines, options.scale * tol, str(path))
+    comp = choose_component(faces, options.seed, str(path), "region enclosed by the drawing's lines")
     code = int(doc.header.get("$INSUNITS", 0))
     # $INSUNITS names the drawing unit: the world unit only when the drawing is not rescaled
     units = (
@@ -125,6 +124,8 @@ def read_dxf(path, options: PlanOptions = DEFAULT_OPTIONS) -> Plan:
         "layers": list(options.layers) or "all",
         "entities": len(entities),
         "rings": len(rings),
+        "lines": len(lines),
+        "dangling_lines": dangling,
         "tolerance": tol,
         "scale": options.scale,
         "insunits": code,
@@ -132,12 +133,13 @@ def read_dxf(path, options: PlanOptions = DEFAULT_OPTIONS) -> Plan:
     }
     layer_text = ", ".join(options.layers) if options.layers else "all layers"
     desc = (
-        f"Imported from the DXF drawing {path.name} ({layer_text}; {len(entities)} entities, {len(rings)} rings, "
-        f"curves within {tol:.3g} drawing units, scale {options.scale:g}): the even-odd region of the rings, "
+        f"Imported from the DXF drawing {path.name} ({layer_text}; {len(entities)} entities, {len(rings)} rings "
+        f"and {len(lines)} open lines, {dangling} of them enclosing nothing; curves within {tol:.3g} drawing "
+        f"units, scale {options.scale:g}): "
         + (
-            "its largest component."
+            "the largest region the lines enclose."
             if options.seed is None
-            else f"its component holding {list(options.seed)}."
+            else f"the region the lines enclose around {list(options.seed)}."
         )
     )
     return Plan(env, source, desc)

@@ -1,16 +1,24 @@
-"""What every floor-plan reader shares: the options, the result, and turning rings into one domain.
+"""What every floor-plan reader shares: the options, the result, and turning a drawing into one domain.
 
-A reader turns a file into closed rings in world coordinates (``plan.py`` does not care how).
-:func:`region_of_rings` makes the free region from them by the even-odd rule (a point is free
-when it is inside an odd number of rings: the building outline, minus the walls and pillars drawn
-inside it), and :func:`choose_component` keeps one connected piece of it: the one holding the
-seed point, or the largest.  :class:`Plan` is the result: the :class:`~sim.geometry.Environment`
-and a description of where it came from, written out as an environment file.
+A DXF or SVG reader turns a file into lines in world coordinates: closed rings and open
+polylines (``plan.py`` does not care how).  :func:`drawn_faces` nodes them where they cross or
+touch, joins each line end that stops within the gap of another line to it, and returns the
+faces of that network: the regions a flood fill reaches without crossing a drawn line.  The
+free region is one face, :func:`choose_component`: the one holding the seed point, or the
+largest.  So walls may be drawn as closed outlines inside a building outline, as pairs of lines
+(double-line walls, with or without an outline), overlapping one another at T-junctions, or as
+loose LINEs; lines that enclose nothing (a dimension line, a wall end left open) are ignored and
+counted.  :class:`Plan` is the result: the :class:`~sim.geometry.Environment` and a description of
+where it came from, written out as an environment file.
+
+.. versionchanged:: 0.1.0
+   The free region was the even-odd region of the rings, which took the walls themselves for the
+   free region of a plan with double-line walls, freed the overlap of two walls, and refused lines
+   that branch at T-junctions.
 """
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,9 +37,8 @@ __all__ = [
     "PlanOptions",
     "choose_component",
     "default_name",
+    "drawn_faces",
     "environment_of",
-    "region_of_rings",
-    "snap_chains",
 ]
 
 
@@ -104,19 +111,59 @@ class Plan:
         return out
 
 
-def region_of_rings(rings, where) -> shapely.Geometry:
-    """The even-odd region of closed rings (each an (k, 2) array in world coordinates)."""
-    polys = []
-    for ring in rings:
-        poly = shapely.make_valid(Polygon(ring))
-        poly = shapely.union_all([g for g in shapely.get_parts(poly) if g.geom_type == "Polygon"])
-        if not poly.is_empty and poly.area > 0:
-            polys.append(poly)
-    if not polys:
+def drawn_faces(rings, lines, gap: float, where) -> tuple[list[Polygon], int]:
+    """(the faces of the drawing's lines, how many dangling lines enclose nothing); see the module notes.
+
+    ``rings`` are closed outlines and ``lines`` open polylines, each an (k, 2) array in world
+    coordinates; an end of an open line within ``gap`` of another line (or of its own other end)
+    is joined to the nearest point of it.
+
+    Examples
+    --------
+    >>> room = np.array([(0, 0), (4, 0), (4, 3), (0, 3)], float)
+    >>> wall = [np.array([(2, 0), (2, 2)], float)]  # a wall from the floor that stops short
+    >>> faces, dangling = drawn_faces([room], wall, 1e-3, "plan")
+    >>> [f.area for f in faces], dangling
+    ([12.0], 1)
+    """
+    geoms = [shapely.LinearRing(r) for r in rings if len(r) >= 3]
+    geoms += [shapely.LineString(p) for p in lines if len(p) >= 2]
+    if not geoms:
         raise InvalidEnvironment(f"{where}: no closed outline with an area")
-    # largest first keeps the running symmetric difference small
-    polys.sort(key=lambda p: -p.area)
-    return functools.reduce(shapely.symmetric_difference, polys)
+    geoms += _joins([p for p in lines if len(p) >= 2], geoms, gap)
+    faces, _cuts, dangles, _invalid = shapely.polygonize_full(shapely.get_parts(shapely.union_all(geoms)))
+    faces = [f for f in shapely.get_parts(faces) if f.area > 0]
+    if not faces:
+        raise InvalidEnvironment(f"{where}: no closed outline with an area")
+    return faces, len(shapely.get_parts(dangles))
+
+
+def _joins(lines, geoms, gap: float) -> list:
+    """Short segments joining each end of an open line to the nearest other line within ``gap``."""
+    if not lines or not gap > 0:
+        return []
+    tree = shapely.STRtree(geoms)
+    first = len(geoms) - len(lines)  # the open lines are the last entries of ``geoms``
+    out = []
+    for k, line in enumerate(lines):
+        for end, other in ((line[0], line[-1]), (line[-1], line[0])):
+            pt = shapely.Point(end)
+            best, target = gap, None
+            for g in tree.query(pt, predicate="dwithin", distance=gap).tolist():
+                if g == first + k:
+                    d = math.dist(end, other)  # its own other end: a polyline drawn nearly closed
+                    q = shapely.Point(other)
+                else:
+                    d = shapely.distance(pt, geoms[g])
+                    q = shapely.shortest_line(pt, geoms[g]).boundary.geoms[-1] if d > 0 else pt
+                if d == 0:
+                    target = None
+                    break
+                if d <= best:
+                    best, target = d, q
+            if target is not None:
+                out.append(shapely.LineString([end, (target.x, target.y)]))
+    return out
 
 
 def choose_component(region, seed, where, what="free region") -> Polygon:
@@ -145,63 +192,6 @@ def environment_of(poly: Polygon, name: str, units, where) -> Environment:
         )
     except InvalidEnvironment as exc:
         raise InvalidEnvironment(f"{where}: {exc}") from None
-
-
-def snap_chains(pieces, gap, where) -> list[np.ndarray]:
-    """Join open polylines end to end into closed rings; ends closer than ``gap`` are one point.
-
-    A piece whose own ends meet is a ring by itself.  Otherwise every end must meet exactly one
-    end of another piece; the error names a dangling or branching end.
-
-    Examples
-    --------
-    >>> sq = [[(0, 0), (1, 0)], [(1, 1), (1, 0)], [(1, 1), (0, 1), (0, 0)]]
-    >>> [r.tolist() for r in snap_chains(sq, 1e-9, "plan")]
-    [[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]]
-    """
-    rings, open_ = [], []
-    for p in pieces:
-        p = np.asarray(p, dtype=float)
-        if len(p) < 2:
-            continue
-        if len(p) >= 3 and math.dist(p[0], p[-1]) <= gap:
-            rings.append(p[:-1])
-        else:
-            open_.append(p)
-    if not open_:
-        return rings
-    ends = np.array([[p[0], p[-1]] for p in open_]).reshape(-1, 2)
-    tree = shapely.STRtree(shapely.points(ends))
-    near_a, near_b = tree.query(shapely.points(ends), predicate="dwithin", distance=gap)
-    mate: dict[int, list[int]] = {}
-    for a, b in zip(near_a.tolist(), near_b.tolist(), strict=True):
-        if a // 2 != b // 2:
-            mate.setdefault(a, []).append(b)
-    used = set()
-    for start in range(len(open_)):
-        if start in used:
-            continue
-        used.add(start)
-        chain, end = [open_[start]], 2 * start + 1
-        while True:
-            nxt = mate.get(end, [])
-            if len(nxt) != 1:
-                x, y = ends[end]
-                what = "meets no other end" if not nxt else f"meets {len(nxt)} other ends"
-                raise InvalidEnvironment(f"{where}: open outline: the line end at ({x:.6g}, {y:.6g}) {what}")
-            b = nxt[0]
-            if b == 2 * start:
-                break
-            k = b // 2
-            if k in used:
-                x, y = ends[b]
-                raise InvalidEnvironment(f"{where}: lines branch at ({x:.6g}, {y:.6g})")
-            used.add(k)
-            piece = open_[k] if b % 2 == 0 else open_[k][::-1]
-            chain.append(piece[1:])
-            end = 2 * k + 1 if b % 2 == 0 else 2 * k
-        rings.append(np.concatenate(chain)[:-1])  # the last point closes onto the first
-    return rings
 
 
 def default_name(path, options: PlanOptions) -> str:

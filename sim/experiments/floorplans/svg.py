@@ -4,8 +4,9 @@ Read: ``path`` (M, L, H, V, Z and the curves C, S, Q, T, A, absolute and relativ
 ``polyline``, ``rect`` and ``line``, with the ``transform`` of every element and enclosing group
 (matrix, translate, scale, rotate, skewX, skewY).  Curves become chords within the tolerance
 (in user units of the root, after transforms).  Closed subpaths are rings; open ones and lines are
-joined end to end into rings.  The free region is the even-odd region of all rings, and one
-connected component is kept: the one holding the seed, or the largest.
+lines, an end closer than the tolerance to another line joined to it.  The free region is one face
+of that linework (:func:`~sim.experiments.floorplans.plan.drawn_faces`): the one holding the seed,
+or the largest.
 
 World coordinates: SVG's y axis points down, the world's up.  With a root ``viewBox``
 (x0, y0, w, h), a point (x, y) of the root's user space goes to ``scale · (x − x0, y0 + h − y)``:
@@ -29,9 +30,8 @@ from sim.experiments.floorplans.plan import (
     PlanOptions,
     choose_component,
     default_name,
+    drawn_faces,
     environment_of,
-    region_of_rings,
-    snap_chains,
 )
 
 __all__ = ["parse_path", "parse_transform", "read_svg"]
@@ -293,29 +293,35 @@ def read_svg(path, options: PlanOptions = DEFAULT_OPTIONS) -> Plan:
     _shapes(root, np.eye(3), tol_of, shapes, str(path))
     if not shapes:
         raise InvalidEnvironment(f"{path}: no path, polygon, polyline, rect or line")
-    closed = [p for p, c in shapes if c and len(p) >= 3]
-    rings = closed + snap_chains([p for p, c in shapes if not c], tol, str(path))
-    world = [options.scale * np.column_stack([r[:, 0] - x0, y1 - r[:, 1]]) for r in rings if len(r) >= 3]
-    region = region_of_rings(world, str(path))
-    comp = choose_component(region, options.seed, str(path))
+
+    def to_world(r):
+        return options.scale * np.column_stack([r[:, 0] - x0, y1 - r[:, 1]])
+
+    world = [to_world(p) for p, c in shapes if c and len(p) >= 3]
+    lines = [to_world(p) for p, c in shapes if not c]
+    faces, dangling = drawn_faces(world, lines, options.scale * tol, str(path))
+    comp = choose_component(faces, options.seed, str(path), "region enclosed by the drawing's lines")
     env = environment_of(comp, default_name(path, options), options.units, str(path))
     source = {
         "format": "svg",
         "file": path.name,
         "shapes": len(shapes),
         "rings": len(world),
+        "lines": len(lines),
+        "dangling_lines": dangling,
         "tolerance": tol,
         "scale": options.scale,
         "y_flip": f"world = scale * (x - {x0:g}, {y1:g} - y)",
         "component": "largest" if options.seed is None else {"seed": list(options.seed)},
     }
     desc = (
-        f"Imported from the SVG drawing {path.name} ({len(shapes)} shapes, {len(world)} rings, curves within "
-        f"{tol:.3g} user units; world = {options.scale:g} * (x - {x0:g}, {y1:g} - y), y up): the even-odd region, "
+        f"Imported from the SVG drawing {path.name} ({len(shapes)} shapes: {len(world)} rings and {len(lines)} "
+        f"open lines, {dangling} of them enclosing nothing; curves within {tol:.3g} user units; world = "
+        f"{options.scale:g} * (x - {x0:g}, {y1:g} - y), y up): "
         + (
-            "its largest component."
+            "the largest region the lines enclose."
             if options.seed is None
-            else f"its component holding {list(options.seed)}."
+            else f"the region the lines enclose around {list(options.seed)}."
         )
     )
     return Plan(env, source, desc)
