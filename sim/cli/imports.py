@@ -110,10 +110,10 @@ def import_command(args) -> int:
     seconds = time.perf_counter() - t0
     write_json(args.out, plan.to_json())
     env = plan.env
-    units = f" {env.units}" if env.units else ""
+    units = f" {env.units}²" if env.units else " (no unit)"
     say(
         f"{PROG}: imported {args.plan} ({plan.source['format']}) in {seconds:.2f} s -> {args.out}: "
-        f"area {env.area:.6g}{units}², {len(env.vertices)} vertices, {len(env.holes)} holes; "
+        f"area {env.area:.6g}{units}, {len(env.vertices)} vertices, {len(env.holes)} holes; "
         f"cleaning: {env.cleaning.summary()}"
     )
     return 0

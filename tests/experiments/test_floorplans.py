@@ -412,6 +412,16 @@ def test_cli_imports_the_bundled_examples(tmp_path, capsys, plan, args, area):
     assert data["source"]["file"] == plan and data["description"]
     err = capsys.readouterr().err
     assert "imported" in err and "rings touch at 1 point" in err
+    assert " m², " in err  # the area in the map's unit
+
+
+def test_cli_import_of_a_plan_without_a_unit_says_so(tmp_path, capsys):
+    plan = tmp_path / "room.svg"
+    plan.write_text(
+        '<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 4 3"><rect width="4" height="3"/></svg>'
+    )
+    assert main(["import", str(plan), "-o", str(tmp_path / "room.json")]) == 0
+    assert "area 12 (no unit), " in capsys.readouterr().err  # not "12²"
 
 
 def test_the_bundled_office_environment_is_the_imported_map(tmp_path):
