@@ -299,8 +299,10 @@ def environment_reference() -> str:
         "",
         "## GeoJSON and WKT",
         "",
-        "A GeoJSON `Polygon` geometry, or a `Feature` holding one: the first ring is the outer "
-        "boundary, the others are holes.  A `.wkt` file holding `POLYGON ((...), (...))`.  The name "
+        "A GeoJSON `Polygon` geometry, or a `Feature` holding one, or a `FeatureCollection` or "
+        "`MultiPolygon` of exactly one polygon (what web editors export for one outline): the first "
+        "ring is the outer boundary, the others are holes, and an elevation in a position is dropped.  "
+        "A `.wkt` file holding `POLYGON ((...), (...))` (or `POLYGON Z`, read as its plan).  The name "
         "is the file's stem.",
         "",
         "## Validity",

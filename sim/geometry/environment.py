@@ -303,7 +303,9 @@ class Environment:
 
         JSON: ``{"name": ..., "outer": [[x, y], ...], "holes": [[[x, y], ...], ...]}``, with
         optional ``units`` (a string), ``description`` and ``source``.
-        GeoJSON: a ``Polygon`` geometry, or a ``Feature`` holding one.
+        GeoJSON: a ``Polygon`` geometry, or a ``Feature`` holding one, or a ``FeatureCollection`` or
+        ``MultiPolygon`` of exactly one polygon (as web editors export a single outline); a
+        position's elevation, if any, is dropped.
         WKT: ``POLYGON ((...), (...))`` in a ``.wkt`` file.
 
         Examples
@@ -331,6 +333,7 @@ class Environment:
                 geom = shapely.from_wkt(text)
             except Exception as exc:  # shapely raises its own GEOSException
                 raise InvalidEnvironment(f"{path}: not valid WKT ({exc})") from None
+            geom = shapely.force_2d(geom)  # POLYGON Z: the plan is the (x, y) of its vertices
             outer = list(geom.exterior.coords)
             holes = [list(r.coords) for r in geom.interiors]
             return cls._checked(outer, holes, path.stem, path)
@@ -342,17 +345,9 @@ class Environment:
             raise InvalidEnvironment(f"{path}: JSON nested too deeply to read") from None
         if not isinstance(data, dict):
             raise InvalidEnvironment(f"{path}: expected a JSON object")
-        if data.get("type") == "Feature":
-            data = data.get("geometry")
-            if not isinstance(data, dict) or data.get("type") != "Polygon":
-                raise InvalidEnvironment(f"{path}: GeoJSON Feature has no Polygon geometry")
-        if data.get("type") == "Polygon":
-            rings = data.get("coordinates")
-            if not isinstance(rings, list) or not rings:
-                raise InvalidEnvironment(f"{path}: GeoJSON Polygon has no 'coordinates'")
-            return cls._checked(rings[0], rings[1:], path.stem, path)
         if "type" in data:
-            raise InvalidEnvironment(f"{path}: GeoJSON type {data['type']!r} is not a Polygon{_ONE_POLYGON}")
+            rings = _geojson_rings(data, path)
+            return cls._checked(rings[0], rings[1:], path.stem, path)
         unknown = set(data) - {"name", "outer", "holes", "units", "description", "source"}
         if unknown:
             raise InvalidEnvironment(f"{path}: unknown key(s) {sorted(unknown)}")
@@ -402,3 +397,37 @@ def _as_point(point, what: str = "point") -> tuple[float, float]:
     if not (math.isfinite(x) and math.isfinite(y)):
         raise InvalidInput(f"{what} ({x!r}, {y!r}) has a non-finite coordinate")
     return x, y
+
+
+def _geojson_rings(data: dict, path: Path) -> list:
+    """The rings of a GeoJSON object that holds exactly one polygon, positions cut to (x, y)."""
+    if data.get("type") == "FeatureCollection":
+        features = data.get("features")
+        if not isinstance(features, list) or len(features) != 1:
+            n = len(features) if isinstance(features, list) else 0
+            raise InvalidEnvironment(
+                f"{path}: GeoJSON FeatureCollection holds {n} features, not one polygon{_ONE_POLYGON}"
+            )
+        data = features[0] if isinstance(features[0], dict) else {}
+    if data.get("type") == "Feature":
+        data = data.get("geometry")
+        if not isinstance(data, dict) or data.get("type") not in ("Polygon", "MultiPolygon"):
+            raise InvalidEnvironment(f"{path}: GeoJSON Feature has no Polygon geometry")
+    if data.get("type") == "MultiPolygon":
+        parts = data.get("coordinates")
+        if not isinstance(parts, list) or len(parts) != 1:
+            n = len(parts) if isinstance(parts, list) else 0
+            raise InvalidEnvironment(
+                f"{path}: GeoJSON MultiPolygon holds {n} polygons, not one{_ONE_POLYGON}"
+            )
+        data = {"type": "Polygon", "coordinates": parts[0]}
+    if data.get("type") != "Polygon":
+        raise InvalidEnvironment(f"{path}: GeoJSON type {data.get('type')!r} is not a Polygon{_ONE_POLYGON}")
+    rings = data.get("coordinates")
+    if not isinstance(rings, list) or not rings:
+        raise InvalidEnvironment(f"{path}: GeoJSON Polygon has no 'coordinates'")
+    # a GeoJSON position is [x, y] or [x, y, elevation]: the plan is its (x, y)
+    return [
+        [p[:2] if isinstance(p, list) and len(p) == 3 else p for p in r] if isinstance(r, list) else r
+        for r in rings
+    ]

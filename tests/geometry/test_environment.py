@@ -362,6 +362,66 @@ def test_geojson_feature_without_geometry(tmp_path):
     assert "geometry" in str(info.value)
 
 
+_L_RING = [[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2], [0, 0]]
+
+
+@pytest.mark.parametrize(
+    ("tag", "text"),
+    [
+        # geojson.io and QGIS export a FeatureCollection even for one outline
+        (
+            "collection",
+            {
+                "type": "FeatureCollection",
+                "features": [
+                    {
+                        "type": "Feature",
+                        "properties": {},
+                        "geometry": {"type": "Polygon", "coordinates": [_L_RING]},
+                    }
+                ],
+            },
+        ),
+        ("multi-of-one", {"type": "MultiPolygon", "coordinates": [[_L_RING]]}),
+        (
+            "feature-multi",
+            {"type": "Feature", "geometry": {"type": "MultiPolygon", "coordinates": [[_L_RING]]}},
+        ),
+        # a position may carry an elevation (RFC 7946, 3.1.1)
+        ("elevation", {"type": "Polygon", "coordinates": [[[x, y, 12.5] for x, y in _L_RING]]}),
+    ],
+)
+def test_geojson_of_one_polygon_is_read_however_it_is_wrapped(tmp_path, tag, text):
+    path = tmp_path / f"{tag}.geojson"
+    path.write_text(json.dumps(text))
+    env = Environment.from_file(path)
+    assert env.area == 3.0 and len(env.outer) == 6
+
+
+def test_wkt_polygon_z_is_read_as_its_plan(tmp_path):
+    path = tmp_path / "z.wkt"
+    path.write_text("POLYGON Z ((0 0 3, 2 0 3, 2 1 3, 1 1 3, 1 2 3, 0 2 3, 0 0 3))")
+    assert Environment.from_file(path).area == 3.0
+
+
+@pytest.mark.parametrize(
+    ("text", "fragment"),
+    [
+        ({"type": "FeatureCollection", "features": []}, "holds 0 features"),
+        (
+            {"type": "MultiPolygon", "coordinates": [[_L_RING], [[[5, 5], [6, 5], [6, 6], [5, 5]]]]},
+            "holds 2 polygons",
+        ),
+    ],
+)
+def test_geojson_of_more_or_fewer_than_one_polygon_is_refused(tmp_path, text, fragment):
+    path = tmp_path / "many.geojson"
+    path.write_text(json.dumps(text))
+    with pytest.raises(InvalidEnvironment, match=fragment) as info:
+        Environment.from_file(path)
+    assert str(path) in str(info.value) and "one connected polygon" in str(info.value)
+
+
 def test_wkt_multipolygon_is_named(tmp_path):
     path = tmp_path / "m.wkt"
     path.write_text("MULTIPOLYGON (((0 0, 1 0, 1 1, 0 0)))")
