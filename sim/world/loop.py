@@ -381,6 +381,26 @@ class World:
                 out.append(f"{name}: {w.number} time(s), first by t = {first:.6g} s, last info {w.lastinfo}")
         return tuple(out)
 
+    def _check_not_reset(self, before, u) -> None:
+        """Raise if MuJoCo reset the state in the last control step (a position, velocity or acceleration
+        past its limit 1e10, or not finite): it restarts from t = 0, and going on would record a
+        restarted run as if it went on."""
+        import mujoco  # lazy, as above
+
+        resets = {
+            mujoco.mjtWarning.mjWARN_BADQPOS: "a position",
+            mujoco.mjtWarning.mjWARN_BADQVEL: "a velocity",
+            mujoco.mjtWarning.mjWARN_BADQACC: "an acceleration",
+        }
+        for kind, what in resets.items():
+            if self.data.warning[int(kind)].number > before[int(kind)]:
+                raise WorldError(
+                    f"MuJoCo reset the simulation of {self.env.name!r} in the control step from "
+                    f"t = {self.steps * self.config.ctrl_dt:.6g} s: {what} passed its limit 1e10 "
+                    f"(the commanded speed {float(np.abs(u).max()):.3g}; kv · speed / mass = "
+                    f"{self.options.kv:.3g} · speed / {self.options.robot_mass:.3g}); lower the speed or kv"
+                )
+
     def write_mjcf(self, path) -> Path:
         """Write the MJCF document (self-contained, opens in ``python -m mujoco.viewer``) atomically."""
         return atomic_write_text(path, self.xml)
@@ -487,16 +507,7 @@ class World:
         for k, w in enumerate(self.data.warning):
             if w.number > before[k]:
                 self._first_warning.setdefault(mujoco.mjtWarning(k).name, self.time)
-        bad = int(mujoco.mjtWarning.mjWARN_BADQACC)
-        if self.data.warning[bad].number > before[bad]:
-            # MuJoCo resets the state (time included) when an acceleration passes 1e10: going on would
-            # record a restarted run as if it went on
-            raise WorldError(
-                f"MuJoCo reset the simulation of {self.env.name!r} in the control step from "
-                f"t = {self.steps * self.config.ctrl_dt:.6g} s: an acceleration passed its limit 1e10 "
-                f"(kv · speed / mass = {self.options.kv:.3g} · {float(np.abs(u).max()):.3g} / "
-                f"{self.options.robot_mass:.3g}); lower the speed or kv"
-            )
+        self._check_not_reset(before, u)
         self.steps += 1
         tm = self.timing
         tm.sense += t1 - t0

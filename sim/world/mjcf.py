@@ -126,7 +126,15 @@ def load_mujoco():
     """
     with held_signals():
         import mujoco  # lazy: importing sim.world (scenario checks, sim.viz) must not load MuJoCo
+    if mujoco.get_mju_user_warning() is None:
+        # MuJoCo's own handler prints each warning and appends it to MUJOCO_LOG.TXT in the working
+        # directory; the world reports them from MjData.warning (metrics, errors), so keep them quiet
+        mujoco.set_mju_user_warning(_quiet)
     return mujoco
+
+
+def _quiet(message: str) -> None:
+    """A MuJoCo warning handler that drops the message (the world reads MjData.warning instead)."""
 
 
 @dataclass(frozen=True)

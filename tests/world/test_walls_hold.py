@@ -181,8 +181,20 @@ def test_a_model_mujoco_refuses_is_one_line_naming_the_element():
 def test_a_speed_beyond_mujocos_accelerations_is_an_error_not_a_restart(tmp_path, monkeypatch):
     """100 · diam(A)/s on a map 2.8e6 across asks kv · u / m = 5.6e10 of MuJoCo, past its limit on
     accelerations (1e10), where MuJoCo silently resets the state to t = 0: the world stops instead."""
-    monkeypatch.chdir(tmp_path)  # MuJoCo logs the warning to MUJOCO_LOG.TXT in the working directory
+    monkeypatch.chdir(tmp_path)  # MuJoCo would log to MUJOCO_LOG.TXT in the working directory
     env = thin_obstacle(1e6)
     world = World(env, [(0.5e6, 0.5e6)], [1e6], Push((100.0 * env.diameter, 0.0)))
     with pytest.raises(WorldError, match=r"MuJoCo reset the simulation of .* lower the speed or kv"):
         world.step()
+
+
+def test_a_velocity_beyond_mujocos_limit_is_an_error_not_a_restart_and_leaves_no_log(tmp_path, monkeypatch):
+    """A speed of 1e11 (a gain of 1e308 asks for more): MuJoCo resets the state to t = 0 when a velocity
+    passes 1e10, and the run went on from the start as if nothing happened, writing MUJOCO_LOG.TXT
+    into the user's working directory.  The world stops instead, and MuJoCo's log stays quiet."""
+    monkeypatch.chdir(tmp_path)
+    env = environment("square")
+    world = World(env, [(1.0, 1.0)], [0.5], Push((1e11, 0.0)))
+    with pytest.raises(WorldError, match=r"MuJoCo reset the simulation of 'square' .* a velocity passed"):
+        world.step()
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
