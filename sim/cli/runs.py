@@ -171,6 +171,8 @@ def run(args) -> int:
     bound = f" (C_max = {summary['max_coverage']:.4f})" if scenario.density.kind == "uniform" else ""
     weighted = "" if scenario.density.kind == "uniform" else f", weighted by the {scenario.density.kind} φ"
     say(f"{PROG}: done in {total:.1f} s: H = {summary['final_coverage']:.4f} of A{weighted}{bound} -> {out}")
+    for warning in summary["warnings"]:
+        say(f"{PROG}: MuJoCo warned: {warning}")
     print(out)
     return 0
 

@@ -578,7 +578,7 @@ def run_scenario(
     turn; its time goes into ``metrics.json``'s ``timing[name]`` and what it
     returns into ``timing[name + "_stats"]``.  ``say`` receives one-line
     progress messages.  Returns a summary dict with ``out``, ``interrupted``,
-    ``final_coverage``, ``max_coverage`` and ``timing``.
+    ``final_coverage``, ``max_coverage``, ``warnings`` (MuJoCo's, one line per kind; a finished run) and ``timing``.
 
     Examples
     --------
@@ -653,6 +653,7 @@ def _run_into(scenario, world, out: Path, *, force, quiet, outputs, say) -> dict
         _save_recording(recording, out, scenario, interrupted=False, timing=timing)
         summary["final_coverage"] = float(recording.coverage[-1])
         summary["max_coverage"] = float(recording.max_coverage)
+        summary["warnings"] = [str(w) for w in (recording.warnings or ())]
         finished = Finished(scenario, recording, out, world.xml, quiet)
         for name, output in outputs:
             t1 = time.perf_counter()

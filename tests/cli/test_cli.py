@@ -525,3 +525,22 @@ def test_failed_runs_exit_1_and_interrupts_130_with_one_line(tmp_path, monkeypat
     assert (
         capsys.readouterr().err == "viscov: interrupted; finished runs are kept in out (re-run to resume)\n"
     )
+
+
+def test_run_prints_each_mujoco_warning_kind(tmp_path, monkeypatch, capsys):
+    """MuJoCo's own handler is quiet (no MUJOCO_LOG.TXT), so the run names each warning kind it met."""
+    import sim.cli.runs as runs
+
+    real = runs.run_scenario
+
+    def with_a_warning(*args, **kwargs):
+        summary = real(*args, **kwargs)
+        summary["warnings"] = ["mjWARN_CONTACTFULL: 3 time(s), first by t = 0.1 s, last info 7"]
+        return summary
+
+    monkeypatch.setattr(runs, "run_scenario", with_a_warning)
+    argv = ["run", str(SMALL), "--out", str(tmp_path / "run"), "--set", "video.enabled=false"]
+    assert main([*argv, "--duration", "0.1"]) == 0
+    err = capsys.readouterr().err
+    assert "viscov: MuJoCo warned: mjWARN_CONTACTFULL: 3 time(s)" in err
+    assert not list(tmp_path.glob("**/MUJOCO_LOG.TXT"))
