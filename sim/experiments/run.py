@@ -617,7 +617,7 @@ def _run_into(scenario, world, out: Path, *, force, quiet, outputs, say) -> dict
     say(f"viscov: run {scenario.name!r} ({scenario.robots.n} robots, {scenario.run.duration:g} s) -> {out}")
 
     timing = {}
-    summary = {"out": out, "interrupted": False, "timing": timing}
+    summary = {"out": out, "interrupted": False, "timing": timing, "warnings": []}
     t0 = time.perf_counter()
     stop = Convergence.of(scenario).hook(world, 1) if scenario.run.until == "converged" else None
     try:

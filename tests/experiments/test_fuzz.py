@@ -390,7 +390,13 @@ def test_command_lines_exit_0_or_2_with_one_line(room, tmp_path_factory, monkeyp
         "run_scenario",
         lambda scenario, out, **kw: (
             ran.append(out)
-            or {"interrupted": False, "timing": {}, "final_coverage": 0.0, "max_coverage": 1.0}
+            or {
+                "interrupted": False,
+                "timing": {},
+                "final_coverage": 0.0,
+                "max_coverage": 1.0,
+                "warnings": [],
+            }
         ),
     )
     if any(a in ("sweep", "render", "compare", "import", "crosscheck") for a in argv[:1]):
