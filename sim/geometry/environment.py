@@ -107,6 +107,12 @@ def _check_resolved(ring: np.ndarray, where: str) -> None:
         )
 
 
+def _merge_distance(ring: np.ndarray) -> float:
+    """How close two vertices of a map with this outer ring may be before they are one: ON_BOUNDARY of
+    its scale, max |coordinate| + extent."""
+    return ON_BOUNDARY * (float(np.abs(ring).max()) + float(np.ptp(ring, axis=0).max()))
+
+
 def _ring(coords, env_name: str, ring_name: str, merge: float | None = None) -> tuple[np.ndarray, int, int]:
     """One ring, cleaned and checked: (ring, repeated vertices dropped, straight vertices dropped).
 
@@ -115,9 +121,7 @@ def _ring(coords, env_name: str, ring_name: str, merge: float | None = None) -> 
     """
     where = f"{env_name}: {ring_name}"
     ring, repeated = clean_ring(coords, where)
-    if merge is None:
-        merge = ON_BOUNDARY * (float(np.abs(ring).max()) + float(np.ptp(ring, axis=0).max()))
-    ring, close = merge_close(ring, merge)
+    ring, close = merge_close(ring, _merge_distance(ring) if merge is None else merge)
     repeated += close
     if len(ring) < 3:
         raise InvalidEnvironment(f"{where}: needs at least 3 distinct vertices, has {len(ring)}")
@@ -190,7 +194,7 @@ class Environment:
             raise InvalidEnvironment(f"{where}: units must be a non-empty string, got {self.units!r}")
         outer, repeated, straight = _ring(self.outer, where, "outer ring")
         # the outer ring holds every hole: its scale is the map's (the sweep's, see ON_BOUNDARY)
-        merge = ON_BOUNDARY * (float(np.abs(outer).max()) + float(np.ptp(outer, axis=0).max()))
+        merge = _merge_distance(outer)
         given = [outer]  # as given (before orienting), so that messages count vertices as the input does
         if signed_area(outer) < 0:
             outer = outer[::-1].copy()
@@ -402,25 +406,17 @@ def _as_point(point, what: str = "point") -> tuple[float, float]:
 def _geojson_rings(data: dict, path: Path) -> list:
     """The rings of a GeoJSON object that holds exactly one polygon, positions cut to (x, y)."""
     if data.get("type") == "FeatureCollection":
-        features = data.get("features")
-        if not isinstance(features, list) or len(features) != 1:
-            n = len(features) if isinstance(features, list) else 0
-            raise InvalidEnvironment(
-                f"{path}: GeoJSON FeatureCollection holds {n} features, not one polygon{_ONE_POLYGON}"
-            )
-        data = features[0] if isinstance(features[0], dict) else {}
+        data = _only(data.get("features"), "FeatureCollection", "features, not one polygon", path)
+        data = data if isinstance(data, dict) else {}
     if data.get("type") == "Feature":
         data = data.get("geometry")
         if not isinstance(data, dict) or data.get("type") not in ("Polygon", "MultiPolygon"):
             raise InvalidEnvironment(f"{path}: GeoJSON Feature has no Polygon geometry")
     if data.get("type") == "MultiPolygon":
-        parts = data.get("coordinates")
-        if not isinstance(parts, list) or len(parts) != 1:
-            n = len(parts) if isinstance(parts, list) else 0
-            raise InvalidEnvironment(
-                f"{path}: GeoJSON MultiPolygon holds {n} polygons, not one{_ONE_POLYGON}"
-            )
-        data = {"type": "Polygon", "coordinates": parts[0]}
+        data = {
+            "type": "Polygon",
+            "coordinates": _only(data.get("coordinates"), "MultiPolygon", "polygons, not one", path),
+        }
     if data.get("type") != "Polygon":
         raise InvalidEnvironment(f"{path}: GeoJSON type {data.get('type')!r} is not a Polygon{_ONE_POLYGON}")
     rings = data.get("coordinates")
@@ -431,3 +427,11 @@ def _geojson_rings(data: dict, path: Path) -> list:
         [p[:2] if isinstance(p, list) and len(p) == 3 else p for p in r] if isinstance(r, list) else r
         for r in rings
     ]
+
+
+def _only(items, container: str, what: str, path: Path):
+    """The one item of a GeoJSON ``container``'s list, or an error counting them."""
+    if not isinstance(items, list) or len(items) != 1:
+        n = len(items) if isinstance(items, list) else 0
+        raise InvalidEnvironment(f"{path}: GeoJSON {container} holds {n} {what}{_ONE_POLYGON}")
+    return items[0]

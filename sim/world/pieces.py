@@ -116,9 +116,6 @@ def edge_boxes(rings, margin: float, thickness: float, pocket: float = np.inf) -
     geo = []
     for ring in rings:
         a = np.asarray(ring, dtype=float)
-        # a step of an ulp in the map (a jog where two walls nearly line up) can round to a repeated
-        # vertex in the caller's coordinates: an edge of no length has no box and no direction
-        a = a[np.any(a != np.roll(a, -1, axis=0), axis=1)]
         d = np.roll(a, -1, axis=0) - a
         length = np.hypot(d[:, 0], d[:, 1])
         u = d / length[:, None]

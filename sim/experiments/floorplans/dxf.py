@@ -134,7 +134,7 @@ def read_dxf(path, options: PlanOptions = DEFAULT_OPTIONS) -> Plan:
     layer_text = ", ".join(options.layers) if options.layers else "all layers"
     desc = (
         f"Imported from the DXF drawing {path.name} ({layer_text}; {len(entities)} entities, {len(rings)} rings "
-        f"and {len(lines)} open lines, {dangling} of them enclosing nothing; curves within {tol:.3g} drawing "
+        f"and {len(lines)} open lines; {dangling} line pieces enclose nothing; curves within {tol:.3g} drawing "
         f"units, scale {options.scale:g}): "
         + (
             "the largest region the lines enclose."

@@ -112,7 +112,7 @@ class Plan:
 
 
 def drawn_faces(rings, lines, gap: float, where) -> tuple[list[Polygon], int]:
-    """(the faces of the drawing's lines, how many dangling lines enclose nothing); see the module notes.
+    """(the faces of the drawing's lines, how many pieces of line, cut where lines cross, enclose nothing).
 
     ``rings`` are closed outlines and ``lines`` open polylines, each an (k, 2) array in world
     coordinates; an end of an open line within ``gap`` of another line (or of its own other end)

@@ -316,7 +316,7 @@ def read_svg(path, options: PlanOptions = DEFAULT_OPTIONS) -> Plan:
     }
     desc = (
         f"Imported from the SVG drawing {path.name} ({len(shapes)} shapes: {len(world)} rings and {len(lines)} "
-        f"open lines, {dangling} of them enclosing nothing; curves within {tol:.3g} user units; world = "
+        f"open lines; {dangling} line pieces enclose nothing; curves within {tol:.3g} user units; world = "
         f"{options.scale:g} * (x - {x0:g}, {y1:g} - y), y up): "
         + (
             "the largest region the lines enclose."
