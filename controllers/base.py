@@ -25,11 +25,13 @@ from sim.geometry.geodesic import wedge_fans
 from sim.geometry.neighbours import communication_lists
 from sim.geometry.union import Density, as_density, effective_radii, validate_robots
 from sim.geometry.visibility import Visibility, visibility
+from sim.io import is_infinity
 
 __all__ = [
     "Controller",
     "LocalView",
     "announced",
+    "as_limit",
     "check_gains",
     "check_map_law",
     "check_view",
@@ -412,6 +414,27 @@ def project_at_boundary(view: LocalView, u: np.ndarray) -> np.ndarray:
 
 
 # -- the parameter and input checks the laws share ----------------------------------------------------
+
+
+def as_limit(owner: str, key: str, value):
+    """A cap as a law takes it: a number, or ``"inf"`` (:func:`sim.io.is_infinity`) for none.
+
+    Anything else is returned unchanged, for the law's own check to refuse by name.
+
+    Examples
+    --------
+    >>> as_limit("MyLaw", "max_turn_rate", "inf"), as_limit("MyLaw", "max_turn_rate", 2)
+    (inf, 2)
+    >>> as_limit("MyLaw", "max_turn_rate", "fast")
+    Traceback (most recent call last):
+    ...
+    sim.errors.InvalidParameter: MyLaw: max_turn_rate must be a positive number or "inf", got 'fast'
+    """
+    if is_infinity(value):
+        return math.inf
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise InvalidParameter(owner, key, f'must be a positive number or "inf", got {value!r}')
+    return value
 
 
 def check_gains(owner: str, gain, max_speed) -> None:

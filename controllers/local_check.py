@@ -1,10 +1,20 @@
-"""The paper's law on local data alone: a certified step check, turn-taking, and the escape of idle robots.
+"""Opt-in extensions of the paper's law: a certified step check, turn-taking, and the escape of idle robots.
 
-Everything here reads robot i's :class:`~controllers.base.LocalView` and nothing
-else (Assumption 2, Remark 3: no map of A).  Write U for the union of the
-neighbours' visibility discs C_j, X_i = |C_i \\ U| for robot i's contribution
-(:func:`sim.geometry.visibility_bound.exclusive_area`), and τ for the control
-period.
+None of this is in the paper or on by default (the default is the paper's law sampled
+every period).  Everything here reads robot i's :class:`~controllers.base.LocalView`
+and nothing else (Remark 3: no map of A), but it must reach further than Assumption
+2 gives (below).  Write U for the union of the neighbours' visibility discs C_j,
+X_i = |C_i \\ U| for robot i's contribution
+(:func:`sim.geometry.visibility_bound.exclusive_area`), and τ for the period.
+
+What holds, exactly: ``line_search`` with ``take_turns``: H does not fall between
+periods of the kinematic model x ← x + τ·u, up to round-off (:func:`round_off` per
+move), if the views reach as far as ``communication_reach`` says; not for a world
+that realises another step, and no convergence to Theorem 2's E.  ``escape`` without
+``line_search``: idle robots escaping in one period can lower H
+(``tests/controllers/test_escape.py``).  Beyond Assumption 2: hearing to
+r_i + R_max + 2·S(R_max) (:func:`step_cap`), a shared clock (:func:`priority`), and
+with ``escape`` a second message round (:func:`controllers.base.announced`).
 
 The certified step (``line_search``)
 ------------------------------------
@@ -41,11 +51,10 @@ and after, are disjoint; telescoping over the movers,
 each term the change robot i certified against still neighbours (the other
 movers' discs, old and new, do not meet C_i ∪ C_i').  This needs robot i to hear
 every robot within r_i + R_max + S(r_i) + S(R_max): eq. (12) with one step of
-each robot added (:meth:`VisibilityPowerController.communication_reach`).  The
-priorities are fresh every period, so every robot gets turns.  What is left: the
-certificate is for the kinematic step x ← x + τ·u (eq. 1 sampled); a world whose
-robots follow u only approximately (actuator lag, contact with walls) realises a
-slightly different step, which nothing here bounds.
+each robot added (:meth:`VisibilityPowerController.communication_reach`) and a
+shared clock.  The priorities are fresh every period, so every robot gets turns.
+A world whose robots follow u only approximately (actuator lag, contact with
+walls) realises a slightly different step, which nothing here bounds.
 
 The escape of idle robots (``escape``)
 --------------------------------------
@@ -57,7 +66,8 @@ telescoping gives H(X') ≥ H(X) with movers far apart).  Its gradient
 (eq. 29) is zero, so the paper's law would leave it idle for as long as its
 neighbours stay.  Instead it moves, using only its view, toward the uncovered
 area it sees (:func:`escape_direction`), until X_i > 0; from then on the
-paper's law (and the certified check) takes over.
+paper's law (and the certified check) takes over.  The lemma is for one robot
+moving alone: without the line search idle neighbours may escape together.
 
 Free robots.  Taking turns, a robot that contributes nothing would still wait
 for its turn, and make its neighbours wait for it.  A robot whose disc lies
@@ -66,9 +76,10 @@ in that period (:func:`covered_from_above`): the free robots E of a period lie,
 all together, inside the union of the others' discs N, so H(X) = |∪_N C| and
 H(X') ≥ |∪_N C'| whatever the free ones do.  A free robot moves at once, with
 no turn and no check; the others take turns among themselves and certify
-their steps against the discs of the robots that are not free.  For that they
-must know who is free: each robot announces it in a second message round
-(:func:`controllers.base.announced`), a bit computed from its own view.
+their steps against the discs of the robots that are not free (two robots that
+together cover area no other robot covers are never both free).  For that they must know who is free: each robot announces it in a
+second message round (:func:`controllers.base.announced`), a bit computed from
+its own view.
 
 Exploring (``escape`` with the line search).  A robot that the law leaves
 still (no certified step along its gradient, the best safe direction or the

@@ -1,16 +1,19 @@
 """The paper's law for sensors of unlimited range: eq. (34), the r → ∞ case of eq. (17).
 
 Source: Kantaros, Thanou & Tzes (2015), Sec. 3, Remark 3 (second point): with
-sensors of unlimited range (the sensing model of Lu, Choi & Wang (2011))
+sensors of unlimited range (the sensing model of Lu, Choi & Wang (2011), as
+Kantaros et al. describe it)
 ∂V_i ∩ ∂B_i is empty (R_∞ exceeds the diameter of A, so no arc of ∂B_i lies
 inside A) and the law (17) keeps only its frontier term,
 
     u_i = proj_∂A(u_i,b),   u_i,b = Σ_l −n_o/‖p_r,l − x_i‖ ∫_{δmin}^{δmax} φ(p_r,l + δ n_p) δ dδ   (34)
 
 over the frontier pieces P_i of i's (now unlimited) power cell.  This is the
-paper's own gradient law, not Lu et al.'s: theirs is a Lloyd law on the
-visibility-based Voronoi diagram that discards disconnected parts of cells
-(Sec. 1, Remark 1), in :mod:`controllers.visibility_voronoi_lloyd`.
+paper's own gradient law, not Lu et al.'s: theirs is, as Kantaros et al.
+describe it, a Lloyd law on the visibility-based Voronoi diagram that discards
+disconnected parts of cells (Sec. 1, Remark 1), implemented after that
+description (Lu, Choi & Wang's own text was not available) in
+:mod:`controllers.visibility_voronoi_lloyd`.
 
 Derivation of the uniform-φ form.  A point of a frontier is q = p_r + δ n_p
 (eq. 23), n_p = (p_r − x_i)/‖p_r − x_i‖, δ = ‖q − p_r‖.  Since p_r does not
@@ -105,7 +108,7 @@ class PaperUnlimitedController:
                 max_speed=self.max_speed,
                 max_turn_rate=self.max_turn_rate,
                 unlimited=True,
-                escape=False,  # the baseline is Lu et al.'s law as published
+                escape=False,  # eq. (34) as published: escape is an opt-in extension
             )
         except InvalidParameter as exc:
             if exc.key is None:

@@ -25,33 +25,75 @@ that meet at x_i.  The gain multiplies the gradient of the covered area
 the law needs neither |A| nor any length: it is computed from the local view
 alone, and a map drawn in any length unit gives the same H(t).
 
-Sampled steps and the line search
----------------------------------
-Theorem 1 holds for the continuous flow.  A world that holds u_i for a control
-period τ can step over a kink of H (a frontier of VP_i sweeping a wall as x_i
-crosses the extension of a wall edge through a reflex vertex) and lose coverage.
-With ``line_search=True`` robot i checks its own step before taking it, from its
-local view alone (no map, Remark 3): it bounds from below what it would cover at
-the end of the step by the visibility of that point inside its own VP_i
-(frontiers opaque, a subset of the true VP), and takes the step only when this
-certified lower bound of its contribution does not fall below its contribution
-now; otherwise it halves the step.  With ``take_turns`` (the default) a robot
-also waits while a neighbour of higher priority might move within reach of its
-disc, so that the robots that move in one period are far enough apart for
-their certified gains to add up: H(t) does not fall between control periods of
-the kinematic model x ← x + τ·u.  The proofs, and what they leave out, are in
-:mod:`controllers.local_check`.  A robot that has converged onto a kink (every
-step along u_i, however short, crosses it into a falling bound) would stop
-there for good; with ``slide=True`` it then moves along the kink instead, as
-the continuous flow does (the part of ∂H/∂x_i normal to the jump of the
-gradient across the kink), under the same check.
+The sampled law (the default)
+-----------------------------
+Theorem 1 (dH/dt ≥ 0, eq. 32) holds for the continuous flow.  The project
+samples the law: u_i is computed every control period τ (``ctrl_dt``) and held
+over it.  With the extensions off (the default: ``line_search=False``,
+``escape=False``) this is the paper's law, on the paper's information: the
+robots within r_i + R_max (Assumption 2, eq. 12) and one message round per
+period.  A held u_i can step over a kink of H (a frontier of VP_i sweeping a
+wall as x_i crosses the extension of a wall edge through a reflex vertex), so H
+can fall between records by a discretisation error that shrinks with τ (the
+reproduction's convergence rows measure it at τ, τ/2, τ/4; docs/concepts.md,
+"The sampled law").  The gain, ``max_speed`` and ``max_turn_rate`` are the
+project's sampling choices, not the paper's.
 
-With ``escape=True`` a robot that contributes nothing (an empty cell, or a disc
-inside the union of its neighbours' discs: then its gradient is zero and the
-paper's law leaves it idle) moves toward the uncovered area it can see until it
-contributes; such a move cannot lower H.  With the line search too, robots
-covered from above are free for the period, and a robot the law leaves still
-explores, under the certificate (:mod:`controllers.local_check`).
+Extensions (opt-in)
+-------------------
+Neither is in the paper, and both are off by default.
+
+``line_search=True``, the certified step.  Robot i checks its own step before
+taking it, from its local view alone (no map, Remark 3): it bounds from below
+what it would cover at the end of the step by the visibility of that point
+inside its own VP_i (frontiers opaque, a subset of the true VP), and takes the
+step only when this certified lower bound of its contribution does not fall
+below its contribution now; otherwise it halves the step.  With ``take_turns``
+(its default) a robot also waits while a neighbour of higher priority might
+move within reach of its disc, so that the robots that move in one period are
+far enough apart for their certified gains to add up.  What it guarantees: H
+does not fall between control periods of the kinematic model x ← x + τ·u
+(eq. 1 sampled, as in :func:`controllers.rollout.rollout`), up to round-off
+(:func:`controllers.local_check.round_off` per move), provided the views reach
+as far as :meth:`VisibilityPowerController.communication_reach` says and
+``take_turns`` is on; the proofs, and what they leave out, are in
+:mod:`controllers.local_check`.  What it does not guarantee: the same for a
+world whose robots realise another step (actuator lag, contact with walls:
+the MuJoCo world), or with ``take_turns=False`` (each step is then certified
+against still neighbours only); nor Theorem 2's convergence to E (a robot whose
+every tried step is refused stays, whatever its u_i).  What it costs, beyond
+Assumption 2: each robot must hear every robot within r_i + R_max + 2·S(R_max)
+(S the step cap, :func:`controllers.local_check.step_cap`; one S with
+``take_turns=False``), not r_i + R_max, and the robots must share a control
+clock k, from which the turn priorities π(i, k) are drawn.  A robot that has
+converged onto a kink (every step along u_i, however short, crosses it into a
+falling bound) would stop there for good; with ``slide=True`` it then moves
+along the kink instead, as the continuous flow does (the part of ∂H/∂x_i
+normal to the jump of the gradient across the kink), under the same check.
+
+``escape=True``, the escape of idle robots.  A robot that contributes nothing
+(an empty cell, or a disc inside the union of its neighbours' discs: then its
+gradient is zero and the paper's law leaves it idle) moves toward the uncovered
+area it sees until it contributes.  One such robot moving alone cannot lower H
+(the lemma in :mod:`controllers.local_check`), but without the line search
+nothing stops two of them from moving in the same period, and then H can fall:
+two robots that each contribute nothing but together cover area no other robot
+does both leave it (H falls by 7.45e-4 of |A| in one period at gain 1, by
+1.7 % of |A| at gain 1.5, ctrl_dt 0.05:
+``tests/controllers/test_escape.py::test_escape_without_line_search_lets_h_fall_when_two_idle_robots_escape_at_once``).
+So escape without the line search does not keep H monotone.  (On that start
+the fall is gone at ctrl_dt 0.025: it comes from the finite escape step, but no
+bound on it is proved.)  It needs nothing beyond Assumption 2.  With the line
+search too, a robot covered from above
+(:func:`controllers.local_check.covered_from_above`: its disc inside the union
+of the discs of its neighbours of higher priority) is free for the period and
+moves at once, unchecked, and a robot the law leaves still explores under the
+certificate; the free robots lie, all together, inside the union of the
+others' discs, so the line search's guarantee still holds (in the test's
+counterexample only the lower-ranked robot of the pair is ever free).  This
+costs, on top of the line search's wider hearing and shared clock, a second
+message round each period (:func:`controllers.base.announced`), in which each
+robot tells its neighbours whether it is free: also beyond Assumption 2.
 """
 
 from __future__ import annotations
@@ -65,6 +107,7 @@ import numpy as np
 
 from controllers.base import (
     LocalView,
+    as_limit,
     check_gains,
     covered_area_gradient,
     limit_speed,
@@ -294,16 +337,27 @@ class VisibilityPowerController:
         ``max_turn_rate · period`` rad per control period and follows the
         monotone flow of Theorem 1 instead of hopping round the vertex.  A
         ratio of two lengths per second, so the cap is the same at every scale;
-        scaling u by a positive factor keeps dH/dt ≥ 0 (eq. 32).  ``inf``: no cap.
+        scaling u by a positive factor keeps dH/dt ≥ 0 (eq. 32).  A sampling
+        choice of this project, not the paper's: the factor is not bounded
+        below near a corner, so a robot can stall there with u_i ≠ 0, and
+        Theorem 2's convergence to E is no longer guaranteed (docs/concepts.md,
+        "The sampled law").  ``inf`` (or ``"inf"``): no cap, the paper's law.
     unlimited : bool
         Treat every sensor as unlimited: eq. (34), the Lu et al. (2011) case.
     line_search : bool
-        Check the sampled step before taking it, on local data only (see the
-        module notes): if the certified lower bound of robot i's contribution
-        at the end of the step x_i → x_i + period·u_i falls below its
-        contribution now, halve u_i, up to ``max_halvings`` times, then return 0.
-        Needs the view's ``period`` (and its ``clock`` with ``take_turns``).
-        Off by default, and then u_i is exactly the plain law's.
+        An extension, not the paper's (opt-in; off by default, and then u_i is
+        exactly the plain law's): check the sampled step before taking it, on
+        local data only (see the module notes).  If the certified lower bound
+        of robot i's contribution at the end of the step x_i → x_i + period·u_i
+        falls below its contribution now, halve u_i, up to ``max_halvings``
+        times, then return 0.  Guarantee, with ``take_turns``: H does not fall
+        between control periods of the kinematic model x ← x + τ·u, up to
+        round-off (:mod:`controllers.local_check`); not for a world that
+        realises another step, and no convergence to Theorem 2's E.  Cost,
+        beyond Assumption 2: the view's ``period``, hearing to
+        r_i + R_max + :meth:`communication_reach` (2·S(R_max) with
+        ``take_turns``), and, with ``take_turns``, the shared control clock
+        (the view's ``clock``).
     max_halvings : int
         The most halvings of the line search (the shortest step tried is
         period·|u_i| / 2**max_halvings).
@@ -313,28 +367,37 @@ class VisibilityPowerController:
         tangent to the kink (normal to the jump of the gradient across it),
         which is how the continuous flow slides along a kink, before giving up.
     escape : bool
-        A robot that contributes nothing (its disc inside the union of its
-        neighbours' discs) moves toward the centroid of the uncovered area it
-        sees until it contributes (:func:`controllers.local_check.escape_direction`);
-        its moves cannot lower H.  With the line search, a robot covered by the
-        discs of its neighbours of higher priority is free for the period (no
-        turn, no check; :func:`controllers.local_check.covered_from_above`), and a
-        robot the law leaves still explores (:data:`EXPLORE_TURNS`) when its
-        certified bound rises.  On by default for user scenarios: from a depot
-        (12 robots of radius 4-6 m released 1.5 m apart at one end of the
-        corridor of a 40 m x 25 m office, 150 s in the world) the swarm covers
-        61.6 % of C_max with the line search, against 27.9 % without escape
-        (the same swarm spread one per room: 79.2 %, 76.8 % with the line
-        search).  Escape cannot lift a swarm out of a local maximum where every
-        robot contributes, and robots it sets moving take turns: in short runs
-        with a speed cap it can end lower (``tests/controllers/test_escape.py``).
-        Off, such a robot idles as in the paper (the paper's studies set it
-        off: study 3's idle node is one of its claims).
+        An extension, not the paper's (opt-in; off by default, as in the paper,
+        whose study 3 keeps its idle node idle).  A robot that contributes
+        nothing (its disc inside the union of its neighbours' discs) moves
+        toward the centroid of the uncovered area it sees until it contributes
+        (:func:`controllers.local_check.escape_direction`).  Alone, such a move
+        cannot lower H; without the line search, robots that escape in the
+        same period can, so H can fall (by 7.45e-4 of |A| in one period at
+        gain 1, 1.7 % of |A| at gain 1.5: ``tests/controllers/test_escape.py``,
+        ``test_escape_without_line_search_lets_h_fall_when_two_idle_robots_escape_at_once``).
+        With the line search, a robot covered by the discs of its neighbours
+        of higher priority is free for the period (no turn, no check;
+        :func:`controllers.local_check.covered_from_above`), and a robot the
+        law leaves still explores (:data:`EXPLORE_TURNS`) when its certified
+        bound rises; the line search's guarantee then still holds, at the cost
+        of a second message round each period
+        (:func:`controllers.base.announced`), beyond Assumption 2.  Escape
+        cannot lift a swarm out of a local maximum where every robot
+        contributes, and robots it sets moving take turns: in short runs with
+        a speed cap it can end lower (``tests/controllers/test_escape.py``).
     take_turns : bool
-        With the line search: a robot waits while a neighbour of higher priority
-        might move within reach of its disc, so that neighbours never move in
-        the same period and H cannot fall through their combined moves
-        (:mod:`controllers.local_check`).
+        With the line search (ignored without it): a robot waits while a
+        neighbour of higher priority π(j, k) (a hash of the index and the
+        shared control clock k, :func:`controllers.local_check.priority`) might
+        move within reach of its disc, ‖x_i − x_j‖ < r_i + r_j + S(r_i) + S(r_j),
+        so that the robots that move in one period (free robots aside, see
+        ``escape``) have disjoint discs before and after, and H cannot fall through their combined moves
+        (:mod:`controllers.local_check`).  This is what the line search's
+        guarantee rests on; it needs the shared clock and hearing to
+        r_i + R_max + 2·S(R_max), both beyond Assumption 2.  Off, each step is
+        certified against still neighbours only, and H can fall through the
+        moves of neighbours in the same period.
     max_step : float
         With the line search, a step is at most min(period·max_speed,
         max_step·r_i): with no speed limit, this fraction of the robot's radius
@@ -366,13 +429,15 @@ class VisibilityPowerController:
     line_search: bool = False
     max_halvings: int = 8
     slide: bool = True
-    escape: bool = True
+    escape: bool = False
     take_turns: bool = True
     max_step: float = 0.25
 
     def __post_init__(self):
         name = type(self).__name__
         check_gains(name, self.gain, self.max_speed)
+        # "inf" as the scenario files spell an absent cap (as for radii and max_speed)
+        object.__setattr__(self, "max_turn_rate", as_limit(name, "max_turn_rate", self.max_turn_rate))
         if not self.max_turn_rate > 0:
             raise InvalidParameter(name, "max_turn_rate", f"must be positive, got {self.max_turn_rate!r}")
         for key in ("line_search", "slide", "escape", "take_turns"):

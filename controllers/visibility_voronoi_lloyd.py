@@ -1,14 +1,15 @@
-"""Baseline: Lloyd's algorithm on the visibility-based Voronoi diagram (Lu, Choi & Wang 2011).
+"""Baseline: Lloyd's algorithm on the visibility-based Voronoi diagram (Lu, Choi & Wang 2011), after Kantaros et al.'s description.
 
 Source: B. Lu, J. Choi, Y. Wang, the visibility-based Voronoi diagram and a
 Lloyd-type coverage algorithm for robots with omnidirectional visibility
-sensors of unlimited range, as the paper describes it (Sec. 1: "the
-visibility-based Voronoi diagram is introduced and an algorithm based on
-Lloyd's one is implemented for a team of robots with unlimited range,
-omnidirectional visibility-based sensors"; Remark 1: disconnected components
-of the cells are "discarded as in Lu et al. (2011)").  Their paper's text was
-not available to us; the law below is built from those two statements, and
-the choices they leave open are named as ours.
+sensors of unlimited range, implemented after Kantaros et al.'s description
+of it (their Sec. 1: "the visibility-based Voronoi diagram is introduced and
+an algorithm based on Lloyd's one is implemented for a team of robots with
+unlimited range, omnidirectional visibility-based sensors"; their Remark 1:
+disconnected components of the cells are "discarded as in Lu et al. (2011)"),
+since Lu, Choi & Wang's own text was not available to us.  The law below is
+built from those two statements, and the choices they leave open are named as
+ours: it is not checked against Lu, Choi & Wang's own text.
 
 The cell
 --------
@@ -47,7 +48,8 @@ What it uses
 ------------
 Local data only: its own visibility polygon VP_i and the positions and
 visibility polygons of the robots in its communication disc B_c^i (eq. 12).
-With unlimited sensors (the model of Lu et al.) B_c^i holds every robot.
+With unlimited sensors (the model of Lu et al., as Kantaros et al. describe
+it) B_c^i holds every robot.
 Radii play no part in the cell: every sensor is treated as unlimited, which
 is this law's model; run with finite radii, the robot knows only the robots of
 B_c^i, and its coverage is still scored by the true, range-limited H by
@@ -169,7 +171,7 @@ def centroid_target(view: LocalView) -> np.ndarray | None:
 
 @dataclass(frozen=True)
 class VisibilityVoronoiLloydController:
-    """Lu-Choi-Wang (2011) Lloyd law on the visibility-based Voronoi diagram (see the module notes).
+    """Lu-Choi-Wang (2011) Lloyd law on the visibility-based Voronoi diagram, after Kantaros et al.'s description of it (see the module notes).
 
     Parameters
     ----------

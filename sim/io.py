@@ -51,6 +51,7 @@ __all__ = [
     "file_problem",
     "graceful_stop",
     "held_signals",
+    "is_infinity",
     "jsonable",
     "loads_toml",
     "read_json",
@@ -66,6 +67,20 @@ TOMLDecodeError = tomllib.TOMLDecodeError
 
 LOG_INTERVAL = 10.0
 """Seconds between two progress lines when standard error is not a terminal (a log, a pipe, CI)."""
+
+
+def is_infinity(value) -> bool:
+    """Does a file value stand for +∞?  The number itself, or the string ``"inf"`` (also ``"+inf"``,
+    ``"infinity"``, in any case) that TOML and JSON files use for an unlimited radius or an absent cap.
+
+    Examples
+    --------
+    >>> is_infinity("inf"), is_infinity(" Infinity"), is_infinity(float("inf")), is_infinity(1e308)
+    (True, True, True, False)
+    """
+    if isinstance(value, str):
+        return value.strip().lower() in ("inf", "+inf", "infinity", "+infinity")
+    return isinstance(value, float) and value == math.inf
 
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)

@@ -182,11 +182,13 @@ def bench_control(repeats: int = 10) -> list[dict]:
             "cells + n control vectors, line search": VisibilityPowerController(
                 line_search=True, escape=False
             ),
-            # what a user scenario gets with line_search = true: escape is on by default
-            "cells + n control vectors, escape + line search": VisibilityPowerController(line_search=True),
+            # both extensions: the certified step with the escape of idle robots
+            "cells + n control vectors, escape + line search": VisibilityPowerController(
+                line_search=True, escape=True
+            ),
             # every robot checks its step every period: the check's full cost
             "cells + n control vectors, escape + line search, no turns": VisibilityPowerController(
-                line_search=True, take_turns=False
+                line_search=True, escape=True, take_turns=False
             ),
         }
         plain = None

@@ -1,9 +1,15 @@
 """The escape of robots that contribute nothing (``VisibilityPowerController(escape=True)``).
 
-The claim (``controllers.local_check``): a robot whose disc lies inside the union of its
-neighbours' discs contributes nothing, so no move of it alone can lower H.  The oracle is the
-exact H of ``sim.geometry.union.coverage`` with the true visibility at the new position (the map),
-and for "contributes nothing" shapely overlays of 1024-gons that bracket every disc.
+Escape is an opt-in extension (off by default: the paper's law leaves such a robot idle).  The
+claim (``controllers.local_check``): a robot whose disc lies inside the union of its neighbours'
+discs contributes nothing, so no move of it *alone* can lower H.  What does not hold: that H
+keeps rising when several such robots escape in the same period without the line search
+(``test_escape_without_line_search_lets_h_fall_when_two_idle_robots_escape_at_once``), and
+what the line search's free-robot rule does about it
+(``test_with_the_line_search_only_the_lowest_ranked_of_the_pair_is_free_and_h_does_not_fall``).
+The oracle is the exact H of ``sim.geometry.union.coverage`` with the true visibility at the new
+position (the map), and for "contributes nothing" shapely overlays of 1024-gons that bracket
+every disc.
 """
 
 from __future__ import annotations
@@ -16,8 +22,8 @@ import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from controllers.base import local_views, view_reach
-from controllers.local_check import contribution, neighbourhood
+from controllers.base import announced, local_views, view_reach
+from controllers.local_check import contribution, neighbourhood, priority
 from controllers.rollout import clip_step, rollout
 from controllers.visibility_power import VisibilityPowerController
 from sim.experiments.scenario import load_scenario
@@ -119,7 +125,7 @@ def test_packed_rollouts_with_escape_and_line_search_never_lower_h(name):
 
     Not asserted, because it does not hold: that escape ends higher within 150 steps.  Measured
     here (15 s at a speed cap of 0.05·diam(A)/s), with escape the swarm ends lower (L: 0.625
-    against 0.799; rooms: 0.278 against 0.392; comb: 0.406 against 0.507): escaped robots
+    against 0.799; rooms: 0.333 against 0.392; comb: 0.406 against 0.507): escaped robots
     become contributors that take turns, where without escape an idle robot provably stays and
     blocks no one.  Over 150 s without a speed cap escape ends far higher from clustered
     starts (the README's "escape" numbers).
@@ -134,7 +140,7 @@ def test_packed_rollouts_with_escape_and_line_search_never_lower_h(name):
     idle = _idle(env, x, r)
     assert len(idle) >= 3  # the start is packed
     for run in (off, on):
-        assert -np.diff(run.coverage).max() <= 8 * ROUND_OFF  # measured: no fall at all
+        assert -np.diff(run.coverage).min() <= 8 * ROUND_OFF  # the largest fall; measured: <= 1.7e-16
     first = [
         next((k for k in range(150) if np.any(run.positions[k + 1, idle] != x[idle])), 150)
         for run in (off, on)
@@ -144,11 +150,11 @@ def test_packed_rollouts_with_escape_and_line_search_never_lower_h(name):
 
 
 def test_the_paper_studies_keep_the_paper_law():
-    """Escape is on by default, so every visibility-law study turns it off (study 3's idle node stays idle)."""
+    """Escape is an opt-in extension: off by default and in every study (study 3's idle node stays idle)."""
     for name in ("study1", "study2", "study3", "study4", "study5"):
         law = load_scenario(name).controller.make()
         assert law.escape is False, name
-    assert VisibilityPowerController().escape is True
+    assert VisibilityPowerController().escape is False
 
 
 def test_escape_in_the_world_reaches_the_views_reach():
@@ -161,4 +167,87 @@ def test_escape_in_the_world_reaches_the_views_reach():
     world = World(ROOM, x, r, law, config=WorldConfig(sim_dt=0.005, ctrl_dt=0.05))
     rec = world.run(2.0)
     assert np.hypot(*(rec.positions[-1, 1] - rec.positions[0, 1])) > 0.1  # the nested robot left
-    assert -np.diff(rec.coverage).max() <= ROUND_OFF
+    assert -np.diff(rec.coverage).min() <= ROUND_OFF  # the largest fall; measured: none
+
+
+# -- two idle robots that escape at once: the counterexample ------------------------------------------
+
+# An L whose lower arm is one unit high.  Robots 0 and 1 stand 0.1 apart in the arm, robot 2 at the
+# foot of the upright one, all of radius 1.  Each of 0 and 1 has exclusive area 0 (its disc lies in
+# the union of the other two), but together they cover 1.543 of the arm that robot 2 does not.
+PAIR = Environment([(0, 0), (3, 0), (3, 4), (2, 4), (2, 1), (0, 1)], name="L-pair")
+PAIR_X = np.array([(0.82, 0.45), (0.82, 0.55), (2.5, 0.5)])
+PAIR_R = np.array([1.0, 1.0, 1.0])
+PAIR_DT = 0.05  # the default ctrl_dt
+
+
+def test_the_pair_contributes_nothing_alone_but_covers_together():
+    """The set-up's premise: X_0 = X_1 = 0, yet without both H loses 1.543 (of a map of area 6)."""
+    h = coverage(PAIR, PAIR_X, PAIR_R)
+    assert _idle(PAIR, PAIR_X, PAIR_R) == [0, 1]
+    for i in (0, 1):  # either one alone can go: the other two cover its disc
+        rest = [j for j in range(3) if j != i]
+        assert coverage(PAIR, PAIR_X[rest], PAIR_R[rest]) == pytest.approx(h, abs=ROUND_OFF)
+    shared = (h - coverage(PAIR, PAIR_X[2:], PAIR_R[2:])) * PAIR.area
+    assert shared == pytest.approx(1.5434, abs=1e-4)  # measured 1.54339
+
+
+@pytest.mark.parametrize(("gain", "fall"), [(1.0, 7.450e-4), (1.5, 1.677e-2)])
+def test_escape_without_line_search_lets_h_fall_when_two_idle_robots_escape_at_once(gain, fall):
+    """Escape's plain path (``escape=True``, no line search) does not keep H monotone.
+
+    The lemma of ``controllers.local_check`` is for one idle robot moving alone: each of robots 0
+    and 1 may leave without H falling, but both leave in the same period, and the area only the
+    two of them covered goes with them.  Robot 2, capped by the turn rate near the reflex vertex
+    (2, 1), gains 0.035 of area in the period, far less.  One control period of the kinematic
+    model x ← x + τ·u (the rollout; no step here meets a wall): H falls by 7.45e-4 of |A| at gain
+    1 and by 1.7 % of |A| at gain 1.5 (measured).  Not asserted: on this start the fall comes from
+    the finite step (measured: no fall in 1 s at ctrl_dt 0.025, 0.0125 or 0.00625, at either gain).
+    """
+    law = VisibilityPowerController(gain=gain, escape=True)
+    run = rollout(PAIR, PAIR_X, PAIR_R, law, steps=1, dt=PAIR_DT)
+    h0, h1 = run.coverage
+    after = run.positions[1]
+    u = np.array([law(v) for v in local_views(PAIR, PAIR_X, PAIR_R, period=PAIR_DT)])
+    assert np.allclose(after, PAIR_X + PAIR_DT * u)  # the kinematic step: none meets a wall
+    assert np.all(np.hypot(*(after[:2] - PAIR_X[:2]).T) > 0.1)  # both idle robots escaped
+    for i in (0, 1):  # each escape alone keeps H (the lemma)
+        alone = PAIR_X.copy()
+        alone[i] = after[i]
+        assert coverage(PAIR, alone, PAIR_R) >= h0 - ROUND_OFF
+    # Both together lower it.  H is exact (Green's theorem with true arcs) to ~1e-15 of |A|, and
+    # ROUND_OFF (1e-12) is this file's wide margin for it; the fall asserted here is 1e6 times that
+    # margin, so it is a fall of H, not round-off, and the measured size is pinned to 0.1 %.
+    assert h1 < h0 - 1e6 * ROUND_OFF
+    assert h0 - h1 == pytest.approx(fall, rel=1e-3)
+
+
+@pytest.mark.parametrize("gain", [1.0, 1.5])
+def test_with_the_line_search_only_the_lowest_ranked_of_the_pair_is_free_and_h_does_not_fall(gain):
+    """``escape=True, line_search=True`` on the same start: the free-robot rule never frees both.
+
+    A robot is free (covered from above, ``controllers.local_check.covered_from_above``) when its
+    disc lies in the union of the discs of its neighbours of higher priority.  Each disc of the pair
+    needs both other discs to cover it (neither robot 2's nor its partner's alone will do), so
+    robot 0 or 1 is free exactly when it ranks below both others, and the two are never both free;
+    the higher-ranked of the pair is not free: it takes turns and certifies its step against the
+    discs of the robots that are not free.  Over 24 clocks (all six rankings occur), H never falls
+    in the period, and in the rollout's first period (clock 0: robot 1 free) it rises by 5.89e-3.
+    """
+    law = VisibilityPowerController(gain=gain, escape=True, line_search=True)
+    reach = view_reach(law, PAIR_DT, 1.0)
+    h0 = coverage(PAIR, PAIR_X, PAIR_R)
+    rankings = set()
+    for clock in range(24):
+        views = announced(law, local_views(PAIR, PAIR_X, PAIR_R, period=PAIR_DT, clock=clock, reach=reach))
+        # ties of π go to the higher index (controllers.local_check.must_wait)
+        ranking = tuple(sorted(range(3), key=lambda j: (int(priority(j, clock)), j), reverse=True))
+        rankings.add(ranking)
+        free = [v.index for v in views if v.free]
+        assert free == ([ranking[-1]] if ranking[-1] in (0, 1) else []), (clock, ranking)
+        u = np.array([law(v) for v in views])
+        # the certified step stops where it would leave VP_i, so x + τ·u is in A: the kinematic step
+        assert coverage(PAIR, PAIR_X + PAIR_DT * u, PAIR_R) >= h0 - ROUND_OFF, clock
+    assert len(rankings) == 6
+    run = rollout(PAIR, PAIR_X, PAIR_R, law, steps=1, dt=PAIR_DT)
+    assert run.coverage[1] - run.coverage[0] == pytest.approx(5.893e-3, rel=1e-3)

@@ -75,7 +75,7 @@ def test_the_free_robots_are_inside_the_union_of_the_others(name):
     covered_from_above), and free robots do occur."""
     env = environment(name)
     rng = np.random.default_rng(3)
-    law = VisibilityPowerController(line_search=True)
+    law = VisibilityPowerController(line_search=True, escape=True)
     seen = 0
     for _ in range(4):
         x = packed_cluster(env, 7, rng, 0.02 * env.diameter)
@@ -104,7 +104,7 @@ def test_clustered_rollouts_with_free_robots_and_explorers_never_lower_h(name):
     rng = np.random.default_rng(5)
     x = packed_cluster(env, 9, rng, 0.015 * env.diameter)
     r = effective_radii(env, rng.uniform(0.1, 0.2, 9) * env.diameter)
-    law = VisibilityPowerController(line_search=True)
+    law = VisibilityPowerController(line_search=True, escape=True)
     run = rollout(env, x, r, law, steps=200, dt=0.05)
     # ROUND_OFF of controllers.local_check per move, for at most 9 movers a period, with margin
     assert -np.diff(run.coverage).min() <= 9e-12

@@ -42,7 +42,7 @@ from sim.experiments.scenario.schema import (
 )
 from sim.experiments.scenario.writer import to_dict
 from sim.geometry import Environment
-from sim.io import file_problem, read_toml
+from sim.io import file_problem, is_infinity, read_toml
 from sim.world import CONTACTS, WorldConfig, control_steps, substeps
 
 __all__ = [
@@ -276,7 +276,7 @@ class _Table:
     def limit(self, name: str, default) -> float:
         """A positive number or ``inf`` (also spelled ``"inf"``): a cap, ``inf`` for none."""
         v = self.raw(name, default)
-        if v == "inf" or (isinstance(v, float) and v == math.inf):
+        if is_infinity(v):
             return math.inf
         return _number(v, self.dotted(name), self, positive=True)
 
@@ -485,9 +485,7 @@ def _check_apart(positions, env: Environment, t: _Table) -> None:
 
 
 def _radius(r, key: str, t: _Table) -> float:
-    if isinstance(r, str) and r.strip().lower() in ("inf", "+inf", "infinity"):
-        return math.inf
-    if isinstance(r, float) and math.isinf(r) and r > 0:
+    if is_infinity(r):
         return math.inf
     if isinstance(r, bool) or not isinstance(r, int | float):
         raise t.error(key, f'must be a positive number or "inf", got {_kind(r)}')
