@@ -36,6 +36,8 @@ from sim.world import Recording
 __all__ = [
     "BY_CONSTRUCTION",
     "CHECK",
+    "CONVERGENCE_FLOOR",
+    "CONVERGENCE_RATIO",
     "FULL_PERCENT",
     "MONOTONE_SOURCE",
     "MONOTONE_TOL",
@@ -45,10 +47,12 @@ __all__ = [
     "Loaded",
     "Outcome",
     "clipped",
+    "convergence_claim",
+    "drawdown",
     "largest_drop",
-    "monotone_claim",
     "path_length",
     "percent",
+    "refined",
     "robustness",
 ]
 
@@ -56,13 +60,10 @@ CHECK = "check"
 BY_CONSTRUCTION = "by-construction"
 
 MONOTONE_TOL = 1e-6
-"""Largest fall of H (or H_g) between two records still read as non-decreasing.
-
-H is computed exactly (true arcs), to ~1e-12, and runs whose robots cross no
-kink of H show it: study 5 and the full-mode study 1 fall by at most 1.1e-16
-between records, physics (MuJoCo contacts, settling) included.  A sampled law
-that steps over a kink of H loses 1e-6 to 1e-3 in one period (measured: 3e-6
-to 5e-4 in studies 2-4), so the row separates the two.
+"""Largest fall of H between two records still read as non-decreasing, for the rows of the extension
+that certifies its steps (:mod:`controllers.local_check`): H is computed exactly (true arcs), to ~1e-12,
+and a certified run falls by at most ~1e-15 between records, physics included.  The paper's law is
+sampled, so its rows are :func:`convergence_claim` instead.
 """
 
 FULL_PERCENT = 0.995
@@ -231,30 +232,101 @@ def clipped(env, x, r) -> list[dict]:
     return out
 
 
-def monotone_claim(
-    claim_id: str, what: str, role: str, *, geodesic: bool = False, source: str = MONOTONE_SOURCE
+def drawdown(series) -> float:
+    """The largest fall of a series below its running maximum (0 if it never falls).
+
+    Unlike the largest fall between consecutive records, this does not shrink when the same
+    descent is sampled more finely, so a law that keeps lowering H fails the convergence row.
+
+    Examples
+    --------
+    >>> drawdown([0.1, 0.3, 0.25, 0.2, 0.4])
+    0.09999999999999998
+    >>> largest_drop([0.1, 0.3, 0.25, 0.2, 0.4])
+    0.04999999999999999
+    """
+    s = np.asarray(series, dtype=float)
+    return float(np.max(np.maximum.accumulate(s) - s)) if len(s) else 0.0
+
+
+def refined(role: str, m: int) -> str:
+    """The name of the role that reruns ``role`` at ctrl_dt τ/m (sim_dt scaled with it).
+
+    Examples
+    --------
+    >>> refined("run", 4)
+    'run@tau/4'
+    """
+    return f"{role}@tau/{m}"
+
+
+CONVERGENCE_RATIO = {2: 0.75, 4: 0.5}
+"""m → the most the drawdown of H at ctrl_dt τ/m may be, as a fraction of its drawdown at τ.
+
+Theorem 1 holds for the continuous flow; the sampled law departs from it by a
+discretisation error that vanishes with the control period.  Halving τ twice
+must at least halve the drawdown (full mode, τ/4), halving it once must cut it
+by a quarter (quick mode, τ/2): an error of order τ^(1/2) or faster.  A law that
+descends does not pass: its drawdown is the descent itself, the same at every τ."""
+
+CONVERGENCE_FLOOR = 1e-9
+"""A drawdown of H at or below this (of |A|) at the finest τ is met outright: H is exact to ~1e-12,
+and a run that never falls by more than 1e-9 has nothing left to shrink."""
+
+
+def convergence_claim(
+    claim_id: str,
+    what: str,
+    role: str,
+    *,
+    geodesic: bool = False,
+    source: str = MONOTONE_SOURCE,
+    part: Callable[[Loaded], slice] | None = None,
 ) -> ClaimSpec:
-    """The H(t)-non-decreasing row of one run (H_g(t) for the geodesic law, its own objective)."""
+    """Theorem 1 in discrete time for one run: its drawdown of H shrinks with ctrl_dt (H_g for the geodesic law).
+
+    The context holds ``role`` (the run at its ctrl_dt τ) and :func:`refined` roles at
+    τ/2 and, in full mode, τ/4, with records at the same times in seconds.  Met when the
+    drawdown at the finest τ/m is at most :data:`CONVERGENCE_RATIO` [m] of the drawdown at
+    τ, or at most :data:`CONVERGENCE_FLOOR`.  ``part(run)`` picks the records judged (all
+    of them without it), e.g. those after a failure.
+    """
     name = "H_g" if geodesic else "H"
 
     def evaluate(ctx: Context) -> Outcome:
-        run = ctx.one(role)
-        series = ctx.geodesic_series(role) if geodesic else run.coverage
-        drop = largest_drop(series)
-        falls = int(np.sum(np.diff(series) < -MONOTONE_TOL))
-        detail = f"{len(series)} records, every {run.task.record_every} control step(s); {falls} fall(s) > tolerance"
+        ms = [m for m in sorted(CONVERGENCE_RATIO) if refined(role, m) in ctx.runs]
+        if not ms:
+            raise KeyError(f"claim {claim_id!r}: no run of {role!r} at a finer control period")
+        names = [role] + [refined(role, m) for m in ms]
+        series = [ctx.geodesic_series(r) if geodesic else ctx.one(r).coverage for r in names]
+        if part is not None:
+            series = [s[part(ctx.one(r))] for s, r in zip(series, names, strict=True)]
+        downs = [drawdown(s) for s in series]
+        m, first, last = ms[-1], downs[0], downs[-1]
+        met = last <= CONVERGENCE_FLOOR or last <= CONVERGENCE_RATIO[m] * first
+        tau = float(ctx.one(role).metrics["ctrl_dt"])
+        steps = ", ".join(
+            f"{d:.2e} at τ/{k}" if k > 1 else f"{d:.2e} at τ = {tau:g} s"
+            for k, d in zip([1, *ms], downs, strict=True)
+        )
+        detail = f"drawdown of {name} below its running maximum: {steps}"
         if geodesic:
-            detail += f"; its true visibility H falls by up to {largest_drop(run.coverage):.2e}"
+            detail += f"; its true visibility H: {drawdown(ctx.one(role).coverage):.2e} at τ"
         return Outcome(
-            drop <= MONOTONE_TOL, drop, f"largest fall of {name} between records {drop:.2e}", detail
+            met,
+            last / first if first > 0 else 0.0,
+            f"drawdown {first:.2e} at τ → {last:.2e} at τ/{m} (×{last / first:.2f})"
+            if first > 0
+            else f"drawdown {first:.2e} at τ → {last:.2e} at τ/{m}",
+            detail,
         )
 
     return ClaimSpec(
         claim_id,
-        f"{what}: {name}(t) non-decreasing",
-        "monotone",
+        f"{what}: {name}(t) non-decreasing up to a discretisation error that shrinks with ctrl_dt",
+        "monotone (continuous time)",
         source,
-        f"a fall of at most {MONOTONE_TOL:g} per record (claims.MONOTONE_TOL: H is exact, runs that cross "
-        "no kink of H fall by <= 1.1e-16; a step over a kink costs 3e-6 to 5e-4 here)",
+        "drawdown at τ/4 <= 0.5 × drawdown at τ (quick: τ/2 <= 0.75 ×), or <= 1e-9 "
+        "(claims.CONVERGENCE_RATIO: an error of order τ^(1/2) or faster vanishes with τ; a falling law's does not)",
         evaluate,
     )

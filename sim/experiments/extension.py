@@ -56,8 +56,12 @@ QUICK_STUDIES = ("study3",)
 
 STARTS = ("depot", "corner")
 
-CAP = 4.0
-"""A run's cap is this many times its study's duration (packed starts take turns for longer)."""
+CAP = 2.0
+"""A run's cap is this many times its study's duration (packed starts take turns for longer).
+
+.. versionchanged:: 0.2.0
+   2, was 4: the certified step's study-1 runs at 4 durations (140 s of 30 robots taking turns)
+   cost more than the rest of the full reproduction together."""
 
 
 def packed_start(env: Environment, n: int, spacing: float, anchor) -> list[list[float]]:
@@ -132,7 +136,14 @@ def _variants(name: str):
             for escape in (False, True):
                 label = f"{name} {start} escape={'on' if escape else 'off'}"
                 out.append(
-                    {"label": label, "robots.positions": x, "controller.params.escape": escape, **stop}
+                    {
+                        "label": label,
+                        "robots.positions": x,
+                        # the extension's certified step (no longer the studies' own setting)
+                        "controller.params.line_search": True,
+                        "controller.params.escape": escape,
+                        **stop,
+                    }
                 )
         return out
 

@@ -24,11 +24,27 @@ from __future__ import annotations
 
 import numpy as np
 
-from sim.experiments.claims import MONOTONE_TOL, ClaimSpec, Context, Outcome, percent
+from sim.experiments.claims import (
+    BY_CONSTRUCTION,
+    MONOTONE_TOL,
+    ClaimSpec,
+    Context,
+    Outcome,
+    convergence_claim,
+    percent,
+)
 from sim.experiments.scenario import load_scenario
-from sim.experiments.studies import HALL_SELECTION, Mode, Redrawn, Role, Study, trial_overrides
+from sim.experiments.studies import (
+    HALL_SELECTION,
+    Mode,
+    Redrawn,
+    Role,
+    Study,
+    refined_roles,
+    trial_overrides,
+)
 
-__all__ = ["FAIL_TIME", "failing", "failure_study", "recovery"]
+__all__ = ["FAIL_TIME", "after_failure", "failing", "failure_study", "recovery"]
 
 FAIL_TIME = 10.0
 """When the robots fail (s): half of the quick mode's 20 s, so both modes leave time to recover."""
@@ -47,6 +63,12 @@ def _variants(mode: Mode, trial: Redrawn | None) -> list[dict]:
     if trial is None:
         return [{"events": _events(load_scenario("study1").robots.n)}]
     return [{**trial_overrides(trial), "events": _events(len(trial.draw.positions))}]
+
+
+def after_failure(run) -> slice:
+    """The records from the first failure on (the first of them holds H just after it)."""
+    fails = [e for e in run.rec.events if e.kind == "fail"]
+    return slice(int(np.searchsorted(run.rec.times, fails[0].fired_at - 1e-9)), None)
 
 
 def recovery(run) -> dict:
@@ -100,14 +122,6 @@ def _recover(ctx: Context) -> Outcome:
     )
 
 
-def _monotone_after(ctx: Context) -> Outcome:
-    r = ctx.memo("recovery", lambda: recovery(ctx.one("run")))
-    drop = r["largest_drop_after"]
-    return Outcome(
-        drop <= MONOTONE_TOL, drop, f"largest fall of H between records after the failure {drop:.2e}"
-    )
-
-
 def _summary(ctx: Context) -> dict:
     r = ctx.memo("recovery", lambda: recovery(ctx.one("run")))
     return {"failures": {**r, "intact_end": float(ctx.one("intact").coverage[-1])}}
@@ -119,7 +133,7 @@ def failure_study() -> Study:
     return Study(
         "failures",
         f"Extension: a third of study 1's robots fail at t = {FAIL_TIME:g} s",
-        (Role("run", "study1", variants=_variants), Role("intact", "study1")),
+        (*refined_roles(Role("run", "study1", variants=_variants)), Role("intact", "study1")),
         (
             ClaimSpec(
                 "failures-stop",
@@ -128,6 +142,9 @@ def failure_study() -> Study:
                 source,
                 "the failed robots' positions do not change after the failure, and H just after < H just before",
                 _stop,
+                BY_CONSTRUCTION,
+                "certain by the simulator's construction: a failed robot is never moved again, and its "
+                "disc leaves H; the checks that could fail are failures-recover and failures-convergence",
             ),
             ClaimSpec(
                 "failures-recover",
@@ -138,13 +155,12 @@ def failure_study() -> Study:
                 "recovered fraction of the lost coverage",
                 _recover,
             ),
-            ClaimSpec(
-                "failures-monotone",
-                "After the failure, H(t) is non-decreasing",
-                "monotone",
-                source,
-                f"a fall of at most {MONOTONE_TOL:g} per record after the failure (claims.MONOTONE_TOL)",
-                _monotone_after,
+            convergence_claim(
+                "failures-convergence",
+                "After the failure",
+                "run",
+                source=source,
+                part=after_failure,
             ),
         ),
         "hall",

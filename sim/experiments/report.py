@@ -65,7 +65,7 @@ def _how(report: dict) -> list[str]:
     settings = (
         f"quick mode: every run at ctrl_dt = {quick['ctrl_dt']} s, at most {quick['duration']:g} s simulated "
         f"({quick['duration_long']:g} s for studies 4 and 5), studies recorded every {quick['record_every']} "
-        "control steps, Fig. 19 at 5 of its 21 values of k; the numbers are those of shorter runs"
+        "control step(s), Fig. 19 at 5 of its 21 values of k; the numbers are those of shorter runs"
         if quick
         else "full mode: the bundled run settings (assets/scenarios/*.toml), Fig. 19 at all 21 values of k"
     )
@@ -80,6 +80,11 @@ def _how(report: dict) -> list[str]:
         f"- **Robustness** k/n: the same check on n = {report['trials']} reconstructions re-drawn by a fixed "
         "rule (stated per section, seeded with numpy default_rng([2015, family, t])): environment vertices "
         "jittered (same area), starts and unstated radii re-drawn.",
+        "- **Convergence rows** (Theorem 1 in discrete time): the paper's law is continuous-time and is "
+        "sampled every ctrl_dt, so H may fall by a discretisation error; each study reruns at ctrl_dt τ/2 "
+        "(and τ/4 in full mode, bundled reconstruction only; trials compare τ and τ/2), sim_dt scaled with "
+        "it, records at the same times, and the row compares the largest drawdown of H below its running "
+        "maximum.",
         "- **Kinds**: a *check* could come out either way; a *by-construction* row is certain on the bundled "
         "reconstruction before anything runs; it is shown with what makes it certain and the check that "
         "replaces it, and is not counted.",
@@ -238,20 +243,53 @@ def _extras(name: str, summary: dict) -> list[str]:
     return lines
 
 
+CHATTER_CAUSE = (
+    "A robot chatters (`sim.experiments.chatter`: in some 1 s window more than 3 reversals of its "
+    "displacement, each faster than the convergence rule's still speed, while its cell gains less than "
+    "1e-9 |A|) where the sampled law steps back and forth across a kink of H, a place where ∂H/∂x_i "
+    "jumps: a frontier of VP_i sweeps a wall as x_i crosses the extension of a wall edge through a "
+    "reflex vertex, or a disc's arc meets a wall or another disc.  The continuous flow stops at such a "
+    "maximum or slides along the kink; its sampled version holds u_i for ctrl_dt and overshoots it by up "
+    "to the speed times ctrl_dt, so a robot at a kink maximum can keep stepping across it, a period-2 "
+    "oscillation (Theorem 1's discretisation error, the drawdown of the convergence rows).  It shrinks "
+    "with ctrl_dt: compare each run with its τ/2 and τ/4 reruns in the table above."
+)
+
+
+def _chatter(report: dict) -> list[str]:
+    rows = [(name, c) for name, s in report["studies"].items() for c in s.get("chattering", [])]
+    if not rows:
+        return ["No robot of the bundled runs chatters (`sim.experiments.chatter`).", ""]
+    lines = [
+        CHATTER_CAUSE,
+        "",
+        "| run | robot | window (s) | reversals | cell area change |",
+        "|---|---|---|---|---|",
+    ]
+    for name, c in rows:
+        lines.append(
+            f"| {name} | {c['robot']} | {c['start']:.2f}-{c['end']:.2f} | {c['reversals']} | {c['rise']:.1e} |"
+        )
+    return [*lines, ""]
+
+
 def _runs(report: dict) -> list[str]:
     lines = [
         "## The bundled runs",
         "",
-        "| run | H(0) | H(end) | C_max | H/C_max | largest fall | records | t (s) | wall (s) |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| run | H(0) | H(end) | C_max | H/C_max | largest fall | drawdown | chattering | at the end | "
+        "records | t (s) | wall (s) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, s in report["studies"].items():
+        chat = ", ".join(str(c["robot"]) for c in s["chattering"]) or "none"
+        end = ", ".join(map(str, s["chattering_at_end"])) or "none"
         lines.append(
             f"| {name} | {s['initial_coverage']:.4f} | {s['final_coverage']:.4f} | {s['max_coverage']:.4f} | "
-            f"{percent(s['ratio'])} | {max(0.0, -s['min_step']):.1e} | {s['records']} | "
-            f"{s['simulated_seconds']:.1f} | {s['wall_seconds']:.1f} |"
+            f"{percent(s['ratio'])} | {max(0.0, -s['min_step']):.1e} | {s['drawdown']:.1e} | {chat} | {end} | "
+            f"{s['records']} | {s['simulated_seconds']:.1f} | {s['wall_seconds']:.1f} |"
         )
-    return [*lines, ""]
+    return [*lines, "", *_chatter(report)]
 
 
 def markdown(report: dict) -> str:

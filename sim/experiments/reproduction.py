@@ -23,6 +23,7 @@ Trials run Fig. 19 at those 5 values of k in both modes.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -30,7 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.experiments.claims import BY_CONSTRUCTION, CHECK, Context, Loaded, robustness
+from sim.experiments.chatter import chatter_at_end, chatter_of
+from sim.experiments.claims import BY_CONSTRUCTION, CHECK, Context, Loaded, drawdown, refined, robustness
 from sim.experiments.extension import extension_study
 from sim.experiments.failures import failure_study
 from sim.experiments.report import write_report
@@ -203,6 +205,9 @@ def _run_summary(run: Loaded) -> dict:
         "wall_seconds_per_control_step": float(run.metrics["wall_seconds"]) / steps,
         "robots": len(run.rec.radii),
         "controller": run.rec.controller,
+        "drawdown": drawdown(cov),
+        "chattering": [dataclasses.asdict(c) for c in chatter_of(run.rec)],
+        "chattering_at_end": [c.robot for c in chatter_at_end(run.rec)],
     }
 
 
@@ -254,9 +259,13 @@ def _judge(out: Path, plans: list[Planned], mode: Mode) -> tuple[dict, dict]:
             runs = ctx.runs.get(role.name, [])
             if len(runs) == 1 and not role.source.endswith(".toml"):
                 # a role with its own variants is not its scenario's run: it gets its own name
-                name = role.source if role.variants is None else f"{study.name}-{role.name}"
+                if role.variants is not None:
+                    name = f"{study.name}-{role.name}"
+                else:
+                    name = role.source if role.refine == 1 else refined(role.source, role.refine)
                 report["studies"][name] = _run_summary(runs[0])
-                material["runs"][name] = runs[0].rec
+                if role.refine == 1:  # the reruns at τ/m are in the table, not in the figures
+                    material["runs"][name] = runs[0].rec
     return report, material
 
 

@@ -18,6 +18,7 @@ or to a law changes the trials with it.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -32,9 +33,10 @@ from sim.experiments.claims import (
     Context,
     Outcome,
     clipped,
-    monotone_claim,
+    convergence_claim,
     path_length,
     percent,
+    refined,
 )
 from sim.experiments.scenario import ASSETS, load_scenario, radius_value
 from sim.experiments.sweep import RunTask, load_spec, parse_spec
@@ -42,21 +44,23 @@ from sim.experiments.trials import Draw, region
 from sim.geometry import cells, coverage, visibility_polygon
 
 __all__ = [
+    "BELOW_RATIO",
     "QUICK",
     "Mode",
     "Redrawn",
     "Role",
     "Study",
     "hall_studies",
+    "refined_roles",
     "study4",
     "study5",
     "trial_overrides",
 ]
 
-QUICK = {"ctrl_dt": 0.1, "duration": 20.0, "duration_long": 60.0, "record_every": 2}
-"""Quick-mode settings: every run at ctrl_dt = 0.1 s, at most 20 s simulated (60 s for the long roles:
-with the turn-taking of the step check the robots of studies 4 and 5 need that long to spread),
-studies recorded every second control step."""
+QUICK = {"ctrl_dt": 0.1, "duration": 20.0, "duration_long": 40.0, "record_every": 1}
+"""Quick-mode settings: every run at ctrl_dt = 0.1 s, at most 20 s simulated (40 s for the long roles:
+studies 4 and 5, whose robots need that long to spread), studies recorded at every control step (the
+convergence rows look for falls of H within a period)."""
 
 
 @dataclass(frozen=True)
@@ -69,6 +73,11 @@ class Mode:
     @property
     def quick(self) -> bool:
         return self.name == "quick"
+
+    @property
+    def refinements(self) -> tuple[int, ...]:
+        """The m of the convergence rows' reruns at ctrl_dt τ/m: τ/2 (quick), τ/2 and τ/4 (full)."""
+        return (2,) if self.quick else (2, 4)
 
     def fixed(self, scenario, long: bool) -> dict:
         """The overrides every run of a role gets in this mode."""
@@ -109,7 +118,10 @@ class Role:
     overrides in a trial), a sweep role runs the spec's runs (in quick mode
     with the quick settings on top).  ``modes`` lists the modes the role runs
     in; ``in_trials`` is ``True`` (re-drawn), ``False`` (bundled only), or the
-    name of another role whose trial runs this role's claims read.
+    name of another role whose trial runs this role's claims read.  ``refine = m``
+    runs the role at ctrl_dt τ/m and sim_dt/m, recorded every m times as many
+    control steps, so that its records fall at the same times in seconds
+    (:func:`refined_roles`).
     """
 
     name: str
@@ -118,6 +130,7 @@ class Role:
     long: bool = False
     modes: tuple[str, ...] = ("quick", "full")
     in_trials: bool | str = True
+    refine: int = 1
 
     @property
     def spec(self):
@@ -131,13 +144,13 @@ class Role:
             return spec.tasks()
         base = spec.scenario if spec is not None else load_scenario(self.source)
         tag = "bundled" if trial is None else f"trial{trial.draw.trial}"
-        data = {
-            "name": f"{study}-{self.name}-{tag}",
-            "set": {**(dict(spec.fixed) if spec is not None else {}), **mode.fixed(base, self.long)},
-            "record_every": spec.record_every
-            if spec is not None
-            else (QUICK["record_every"] if mode.quick else 1),
-        }
+        fixed = {**(dict(spec.fixed) if spec is not None else {}), **mode.fixed(base, self.long)}
+        every = spec.record_every if spec is not None else (QUICK["record_every"] if mode.quick else 1)
+        if self.refine != 1:
+            tau = fixed.get("run.ctrl_dt", base.run.ctrl_dt)
+            fixed.update({"run.ctrl_dt": tau / self.refine, "run.sim_dt": base.run.sim_dt / self.refine})
+            every *= self.refine
+        data = {"name": f"{study}-{self.name}-{tag}", "set": fixed, "record_every": every}
         if spec is not None:
             data["engine"] = spec.engine
         if variants is not None:
@@ -148,6 +161,31 @@ class Role:
         else:
             data["variants"] = [{}] if trial is None else [trial_overrides(trial)]
         return parse_spec(data, scenario=base).tasks()
+
+
+def refined_roles(role: Role) -> tuple[Role, ...]:
+    """``role`` and its reruns at ctrl_dt τ/2 (every mode) and τ/4 (full mode), for a convergence row.
+
+    The τ/2 rerun is judged in the trials too (``in_trials`` follows ``role``'s), the τ/4 rerun on
+    the bundled reconstruction only: a trial's convergence row compares τ and τ/2 in both modes
+    (four times a trial's runs again, in ten trials, would more than double the full mode's time).
+
+    Examples
+    --------
+    >>> [(r.name, r.refine, r.modes) for r in refined_roles(Role("run", "study1"))]
+    [('run', 1, ('quick', 'full')), ('run@tau/2', 2, ('quick', 'full')), ('run@tau/4', 4, ('full',))]
+    >>> [r.in_trials for r in refined_roles(Role("run", "study1"))]
+    [True, True, False]
+    """
+    out = [role]
+    for m in (2, 4):
+        modes = tuple(k for k in role.modes if k == "full" or m == 2)
+        trials = refined(role.in_trials, m) if isinstance(role.in_trials, str) else role.in_trials
+        trials = trials if m == 2 else False
+        out.append(
+            dataclasses.replace(role, name=refined(role.name, m), modes=modes, in_trials=trials, refine=m)
+        )
+    return tuple(out)
 
 
 @dataclass(frozen=True)
@@ -190,15 +228,20 @@ CORRIDOR_NOTE = (
 )
 
 
+BELOW_RATIO = 0.99
+"""H at most this fraction of C_max is visibly below Fig. 11's C_max line (about 1 % of its axis, the
+resolution study 1's row reads the figure at)."""
+
+
 def _below(role: str) -> Callable[[Context], Outcome]:
     def evaluate(ctx: Context) -> Outcome:
         run = ctx.one(role)
         h, cmax = float(run.coverage[-1]), float(run.rec.max_coverage)
         return Outcome(
-            cmax - h > 1e-6,
-            cmax - h,
+            h <= BELOW_RATIO * cmax,
+            h / cmax,
             f"H = {h:.4f}, C_max = {cmax:.4f} ({percent(h / cmax)} of it)",
-            "below means C_max - H > 1e-6 (the monotone tolerance; H is exact)",
+            f"below means H <= {BELOW_RATIO:g} C_max: visibly below the C_max line of Fig. 11",
         )
 
     return evaluate
@@ -255,7 +298,7 @@ def hall_studies() -> tuple[Study, Study]:
         "study1",
         "Study 1 (Figs. 9, 11): 30 nodes, sum |B_i| = 1.199, area 1",
         (
-            Role("run", "study1"),
+            *refined_roles(Role("run", "study1")),
             Role("bound", "sweeps/study1-bound.toml", modes=("full",), in_trials=False),
         ),
         (
@@ -268,7 +311,7 @@ def hall_studies() -> tuple[Study, Study]:
                 "H/C_max >= 99 %: at Fig. 11's resolution (about 1 % of the axis) the curve meets the line",
                 _study1_ratio,
             ),
-            monotone_claim("study1-monotone", "Study 1", "run"),
+            convergence_claim("study1-convergence", "Study 1", "run"),
         ),
         "hall",
         "a 1.202 x 0.8 hall with three dead-end corridors 0.08 wide on the right (area 1); radii drawn in "
@@ -280,8 +323,8 @@ def hall_studies() -> tuple[Study, Study]:
         "study2",
         "Study 2 (Figs. 10, 11): the study-1 nodes with radii x 0.7, sum |B_i| = 0.587",
         (
-            Role("run", "study2"),
-            Role("hall", "study2-hall", in_trials="run"),
+            *refined_roles(Role("run", "study2")),
+            *refined_roles(Role("hall", "study2-hall", in_trials="run")),
         ),
         (
             ClaimSpec(
@@ -289,7 +332,7 @@ def hall_studies() -> tuple[Study, Study]:
                 "Study 2 ends below C_max (a local maximum)",
                 "H < C_max = 0.587",
                 BLOCKED_SOURCE,
-                "C_max - H > 1e-6",
+                f"H <= {BELOW_RATIO:g} C_max (visibly below Fig. 11's line: about 1 % of its axis)",
                 _below("run"),
                 BY_CONSTRUCTION,
                 CORRIDOR_NOTE.format(other="study2-hall-below"),
@@ -309,7 +352,7 @@ def hall_studies() -> tuple[Study, Study]:
                 "Study 2 from starts outside the corridors ends below C_max",
                 "H < C_max = 0.587",
                 BLOCKED_SOURCE,
-                "C_max - H > 1e-6",
+                f"H <= {BELOW_RATIO:g} C_max (visibly below Fig. 11's line: about 1 % of its axis)",
                 _below("hall"),
             ),
             ClaimSpec(
@@ -320,14 +363,14 @@ def hall_studies() -> tuple[Study, Study]:
                 "'several' read as >= 2; blocked = ends in a corridor with its visibility disc cut by walls",
                 _blocked("hall"),
             ),
-            monotone_claim(
-                "study2-monotone",
+            convergence_claim(
+                "study2-convergence",
                 "Study 2",
                 "run",
                 source="Sec. 4, study 2: 'Note also that the covered area increases monotonically (Fig. 11), "
                 "as expected.'",
             ),
-            monotone_claim("study2-hall-monotone", "Study 2 from starts outside the corridors", "hall"),
+            convergence_claim("study2-hall-convergence", "Study 2 from starts outside the corridors", "hall"),
         ),
         "hall",
         "study 1's environment and nodes, radii x 0.7; study2-hall: the right cluster 0.07 further left, so "
@@ -389,7 +432,7 @@ def study4() -> Study:
     return Study(
         "study4",
         "Study 4 (Figs. 15, 16): 15 nodes start in the upper-left part of a complex environment",
-        (Role("run", "study4", long=True),),
+        refined_roles(Role("run", "study4", long=True)),
         (
             ClaimSpec(
                 "study4-passage",
@@ -419,7 +462,7 @@ def study4() -> Study:
                 f"|union VP_i|/|A| >= {FULL_PERCENT} (100 % at the paper's integer-percent precision)",
                 _vp_final,
             ),
-            monotone_claim("study4-monotone", "Study 4", "run"),
+            convergence_claim("study4-convergence", "Study 4", "run"),
         ),
         "study4",
         "a 4 x 1.2 lower hall, an upper-left room open to it, a solid block pierced by a 0.3 x 1.0 passage "
@@ -484,7 +527,7 @@ def study5() -> Study:
         "study5",
         "Study 5 (Figs. 17, 18): two nodes with unlimited range",
         (
-            Role("run", "study5", long=True),
+            *refined_roles(Role("run", "study5", long=True)),
             Role("laws", "sweeps/study5-laws.toml", long=True, in_trials=False),
         ),
         (
@@ -506,8 +549,8 @@ def study5() -> Study:
                 f"<= {percent(1 - FULL_PERCENT)} of it (the paper's precision)",
                 _strip,
             ),
-            monotone_claim(
-                "study5-monotone",
+            convergence_claim(
+                "study5-convergence",
                 "Study 5",
                 "run",
                 source="Sec. 4, study 5: 'the covered area throughout the simulation (Fig. 18) is "

@@ -18,12 +18,12 @@ from sim.experiments.claims import (
     ClaimSpec,
     Context,
     Outcome,
-    monotone_claim,
+    convergence_claim,
     path_length,
     percent,
 )
 from sim.experiments.scenario import load_scenario
-from sim.experiments.studies import Mode, Redrawn, Role, Study, trial_overrides
+from sim.experiments.studies import Mode, Redrawn, Role, Study, refined_roles, trial_overrides
 from sim.experiments.tessellation import tessellation_costs
 from sim.geometry import halton_points, uniform_points
 
@@ -178,7 +178,7 @@ def study3() -> Study:
     return Study(
         "study3",
         "Study 3 (Figs. 12-14): 10 nodes, radii 0.18-0.74, area 8; the paper's law and the geodesic law",
-        (Role("ours", "study3"), Role("geodesic", "study3-geodesic")),
+        (*refined_roles(Role("ours", "study3")), *refined_roles(Role("geodesic", "study3-geodesic"))),
         (
             ClaimSpec(
                 "study3-idle-start",
@@ -221,9 +221,9 @@ def study3() -> Study:
                 "(sim.experiments.tessellation)",
                 _tessellation,
             ),
-            monotone_claim("study3-monotone", "Study 3, the paper's law", "ours"),
-            monotone_claim(
-                "study3-geodesic-monotone",
+            convergence_claim("study3-convergence", "Study 3, the paper's law", "ours"),
+            convergence_claim(
+                "study3-geodesic-convergence",
                 "Study 3, the geodesic law",
                 "geodesic",
                 geodesic=True,

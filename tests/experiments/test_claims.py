@@ -15,11 +15,15 @@ import pytest
 
 from sim.experiments.claims import (
     BY_CONSTRUCTION,
-    MONOTONE_TOL,
+    CONVERGENCE_FLOOR,
+    CONVERGENCE_RATIO,
     ClaimSpec,
     Context,
     Outcome,
-    monotone_claim,
+    convergence_claim,
+    drawdown,
+    largest_drop,
+    refined,
     robustness,
 )
 from sim.experiments.reproduction import STUDIES
@@ -47,32 +51,65 @@ def claim(study: str, claim_id: str) -> ClaimSpec:
     return next(c for c in s.claims if c.id == claim_id)
 
 
-def test_monotone_tolerance_is_at_most_1e_minus_6_and_a_larger_fall_fails():
-    assert MONOTONE_TOL <= 1e-6
-    check = monotone_claim("m", "test", "run")
-    ok = check.evaluate(Context({"run": [run([0.1, 0.2, 0.2 - 0.5e-6, 0.3])]}, "t"))
-    bad = check.evaluate(Context({"run": [run([0.1, 0.2, 0.2 - 2e-6, 0.3])]}, "t"))
-    assert ok.met and ok.value == pytest.approx(0.5e-6, rel=1e-6)
-    assert not bad.met and bad.value == pytest.approx(2e-6, rel=1e-6)
+def converging(*series, tau=0.1):
+    """A context of one run at ctrl_dt τ and its reruns at τ/2 (and τ/4): ``series`` in that order."""
+    runs = {}
+    for m, cov in zip((1, 2, 4), series, strict=False):
+        r = run(cov)
+        r.metrics = {"ctrl_dt": tau / m}
+        runs["run" if m == 1 else refined("run", m)] = [r]
+    return Context(runs, "t")
 
 
-def test_every_study_run_has_a_monotone_row():
+def test_drawdown_is_the_fall_below_the_running_maximum_not_the_largest_step():
+    # two steps of 0.1 each: the largest step is 0.1, the drawdown 0.2 (an oracle by hand)
+    s = [0.5, 0.7, 0.6, 0.5, 0.8]
+    assert drawdown(s) == pytest.approx(0.2, abs=1e-15) and largest_drop(s) == pytest.approx(0.1, abs=1e-15)
+    assert drawdown([0.1, 0.2, 0.3]) == 0.0 == drawdown([0.4])
+
+
+def test_convergence_row_is_met_when_the_drawdown_shrinks_with_the_control_period():
+    check = convergence_claim("c", "test", "run")
+    # full mode: τ/4 must be at most half of τ
+    assert check.evaluate(
+        converging([0.5, 0.6, 0.59, 0.7], [0.5, 0.6, 0.595, 0.7], [0.5, 0.6, 0.596, 0.7])
+    ).met
+    assert not check.evaluate(
+        converging([0.5, 0.6, 0.59, 0.7], [0.5, 0.6, 0.59, 0.7], [0.5, 0.6, 0.594, 0.7])
+    ).met
+    # quick mode (no τ/4 run): τ/2 at most 0.75 of τ
+    assert check.evaluate(converging([0.5, 0.6, 0.59, 0.7], [0.5, 0.6, 0.593, 0.7])).met
+    assert not check.evaluate(converging([0.5, 0.6, 0.59, 0.7], [0.5, 0.6, 0.592, 0.7])).met
+    # a drawdown at or below 1e-9 at the finest period is met whatever it was at τ
+    assert check.evaluate(converging([0.5, 0.5 - 1e-12, 0.6], [0.5, 0.5 - 1e-12, 0.6])).met
+    assert CONVERGENCE_FLOOR == 1e-9 and CONVERGENCE_RATIO == {2: 0.75, 4: 0.5}
+
+
+def test_a_descending_law_fails_the_convergence_row_though_its_falls_per_record_shrink():
+    """H falling steadily from 0.9 to 0.6: sampled twice as finely, each fall between records halves,
+    but the drawdown (0.3) does not, so the row fails where a per-record monotone row would pass."""
+    check = convergence_claim("c", "test", "run")
+    coarse, fine, finer = (np.linspace(0.9, 0.6, 1 + 10 * m) for m in (1, 2, 4))
+    assert largest_drop(finer) == pytest.approx(largest_drop(coarse) / 4, rel=1e-9)
+    out = check.evaluate(converging(coarse, fine, finer))
+    assert not out.met and out.value == pytest.approx(1.0, abs=1e-12)
+
+
+def test_every_study_run_has_a_convergence_row():
     """Theorem 1 covers every run of the paper's law; the geodesic law is judged on its own H_g."""
     ids = {c.id for s in STUDIES for c in s.claims}
     expected = {
-        "study1-monotone",
-        "study2-monotone",
-        "study2-hall-monotone",
-        "study3-monotone",
-        "study3-geodesic-monotone",
-        "study4-monotone",
-        "study5-monotone",
+        "study1-convergence",
+        "study2-convergence",
+        "study2-hall-convergence",
+        "study3-convergence",
+        "study3-geodesic-convergence",
+        "study4-convergence",
+        "study5-convergence",
+        "failures-convergence",
     }
     assert expected <= ids
-    for s in STUDIES:
-        for c in s.claims:
-            if c.id.endswith("-monotone") and not c.id.startswith("fig19"):
-                assert "1e-06" in c.tolerance
+    assert not {i for i in ids if i.endswith("-monotone") and not i.startswith(("fig19", "extension"))}
 
 
 def test_fig19_counts_a_fall_after_h_reaches_c_max():
@@ -189,6 +226,7 @@ def test_kinds_and_robustness_aggregation():
         "study2-blocked",
         "study3-idle-start",
         "study4-vp-initial",
+        "failures-stop",
     }
     for s in STUDIES:
         for c in s.claims:

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from sim.cli import main
-from sim.experiments.claims import BY_CONSTRUCTION, CHECK, FULL_PERCENT, MONOTONE_TOL
+from sim.experiments.claims import BY_CONSTRUCTION, CHECK, FULL_PERCENT
 from sim.experiments.reproduction import MODES, STUDIES
 from sim.experiments.scenario import ASSETS
 from sim.experiments.study3 import FIG19_QUICK_K, PAPER_TABLE1
@@ -101,31 +101,42 @@ def test_report_md_reads_on_its_own_with_its_figures(quick):
             assert report["figure_paths"][f] in links, f
 
 
+def running_drawdown(series) -> float:
+    """The oracle: the largest fall below the running maximum, by a plain loop."""
+    top, worst = -math.inf, 0.0
+    for v in series:
+        top = max(top, v)
+        worst = max(worst, top - v)
+    return worst
+
+
 @pytest.mark.slow
-def test_monotone_rows_follow_from_the_stored_runs(quick):
+def test_convergence_rows_follow_from_the_stored_runs(quick):
     report = load(quick)
     claims = {c["id"]: c for c in report["claims"]}
-    assert MONOTONE_TOL <= 1e-6
     runs = {
-        "study1-monotone": "study1",
-        "study2-monotone": "study2",
-        "study2-hall-monotone": "study2-hall",
-        "study3-monotone": "study3",
-        "study4-monotone": "study4",
-        "study5-monotone": "study5",
+        "study1-convergence": "study1",
+        "study2-convergence": "study2",
+        "study2-hall-convergence": "study2-hall",
+        "study3-convergence": "study3",
+        "study4-convergence": "study4",
+        "study5-convergence": "study5",
     }
     for cid, run in runs.items():
-        cov = np.asarray(metrics(quick, report["studies"][run]["key"])["coverage"])
-        drop = max(0.0, -float(np.min(np.diff(cov))))
-        assert claims[cid]["value"] == pytest.approx(drop, abs=0), cid
-        assert claims[cid]["met"] == (drop <= MONOTONE_TOL), cid
-    # The geodesic law is judged on its own objective H_g, recomputed here from the stored trajectory.
-    key = report["studies"]["study3-geodesic"]["key"]
-    rec = recording(quick, key)
-    hg = np.array([geodesic_coverage(rec.env, p, rec.radii) for p in rec.positions])
-    drop = max(0.0, -float(np.min(np.diff(hg))))
-    assert claims["study3-geodesic-monotone"]["value"] == pytest.approx(drop, abs=1e-15)
-    assert claims["study3-geodesic-monotone"]["met"] == (drop <= MONOTONE_TOL)
+        coarse, fine = (metrics(quick, report["studies"][r]["key"]) for r in (run, f"{run}@tau/2"))
+        assert fine["ctrl_dt"] == coarse["ctrl_dt"] / 2 and fine["sim_dt"] == coarse["sim_dt"] / 2, cid
+        t0, t1 = (recording(quick, report["studies"][r]["key"]).times for r in (run, f"{run}@tau/2"))
+        assert np.allclose(t0, t1, rtol=0, atol=1e-9), cid  # records at the same times in seconds
+        d0, d1 = running_drawdown(coarse["coverage"]), running_drawdown(fine["coverage"])
+        assert claims[cid]["met"] == (d1 <= 1e-9 or d1 <= 0.75 * d0), cid
+        assert f"{d0:.2e} at τ" in claims[cid]["ours"], cid
+    # The geodesic law is judged on its own objective H_g, recomputed here from the stored trajectories.
+    d = []
+    for r in ("study3-geodesic", "study3-geodesic@tau/2"):
+        rec = recording(quick, report["studies"][r]["key"])
+        d.append(running_drawdown([geodesic_coverage(rec.env, p, rec.radii) for p in rec.positions]))
+    assert claims["study3-geodesic-convergence"]["met"] == (d[1] <= 1e-9 or d[1] <= 0.75 * d[0])
+    assert f"{d[0]:.2e} at τ" in claims["study3-geodesic-convergence"]["ours"]
 
 
 @pytest.mark.slow
@@ -139,9 +150,9 @@ def test_study_numbers_come_from_the_stored_runs(quick):
     s1, s2, s5 = (report["studies"][n] for n in ("study1", "study2", "study5"))
     assert claims["study1"]["value"] == s1["final_coverage"] / s1["max_coverage"]
     assert claims["study1"]["met"] == (claims["study1"]["value"] >= 0.99)
-    assert claims["study2-below"]["met"] == (s2["max_coverage"] - s2["final_coverage"] > 1e-6)
+    assert claims["study2-below"]["met"] == (s2["final_coverage"] <= 0.99 * s2["max_coverage"])
     hall = report["studies"]["study2-hall"]
-    assert claims["study2-hall-below"]["met"] == (hall["max_coverage"] - hall["final_coverage"] > 1e-6)
+    assert claims["study2-hall-below"]["met"] == (hall["final_coverage"] <= 0.99 * hall["max_coverage"])
     assert claims["study5"]["met"] == (s5["final_coverage"] >= FULL_PERCENT)
     # Section 4's C_max values: min(1.199, 1) = 1 and 1.199 * 0.7^2 = 0.587 (three decimals).
     assert s1["max_coverage"] == 1.0 and abs(s2["max_coverage"] - 0.587) < 1e-3
@@ -236,26 +247,25 @@ def test_bad_options(capsys):
     assert "Traceback" not in err and err.count("\n") == 2
 
 
-# Every check of Section 4 that the bundled reconstructions reproduce in quick mode, so that a change to
-# the law, the world or a scenario that loses one fails here.  Not among them: study 1's ">= 99 % of
-# C_max" (the law's local maxima stay near 97 % even in a convex domain, the full report's probe), study 2
-# from outside the corridors (no node enters a corridor, H reaches C_max).  The H(t)-monotone rows of
-# studies 1-4 hold since their law checks each step on local data, robots taking turns
-# (controllers.local_check).  Study 5's full coverage is lost to the same check: its unlimited
-# sensors gain only through frontiers swinging into the shadow, which no local data can vouch for.
+# Every check of Section 4 that the bundled reconstructions reproduce in quick mode under the paper's
+# law, so that a change to the law, the world or a scenario that loses one fails here.  Not among them:
+# study 1's ">= 99 % of C_max" (the law's local maxima stay near 97 % even in a convex domain, the full
+# report's probe), study 2 from outside the corridors (no node enters a corridor, H reaches C_max).
 EXPECTED_MET = {
-    "study1-monotone",
-    "study2-monotone",
-    "study2-hall-monotone",
-    "study3-monotone",
-    "study4-monotone",
+    "study1-convergence",
+    "study2-convergence",
+    "study2-hall-convergence",
+    "study3-convergence",
+    "study3-geodesic-convergence",
+    "study4-convergence",
     "study3-idle",
     "study3-geodesic",
     "study3-tessellation",
     "study4-passage",
     "study4-vp-final",
+    "study5",
     "study5-strip",
-    "study5-monotone",
+    "study5-convergence",
     "fig19-monotone",
     "fig19-meets",
     "table1-N12",
