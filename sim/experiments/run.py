@@ -86,12 +86,13 @@ def sensing_radii(scenario: Scenario) -> np.ndarray:
     return np.where(r >= unlimited_radius(scenario.env), math.inf, r)
 
 
-def build_world(scenario: Scenario, *, record_every: int = 1) -> World:
+def build_world(scenario: Scenario, *, record_every: int = 1, law=None) -> World:
     """The MuJoCo world of ``scenario``: its environment, robots, controller, density and run settings.
 
     ``record_every`` is the number of control steps between two records of
-    :meth:`World.run`.  Every fault is a :class:`ScenarioError` naming the
-    scenario file.
+    :meth:`World.run`; ``law`` is a controller to run instead of the
+    scenario's (tests feed it broken laws).  Every fault is a
+    :class:`ScenarioError` naming the scenario file.
 
     Examples
     --------
@@ -116,7 +117,7 @@ def build_world(scenario: Scenario, *, record_every: int = 1) -> World:
             env,
             scenario.robots.positions_array,
             sensing_radii(scenario),
-            scenario.controller.make(env),
+            scenario.controller.make(env) if law is None else law,
             config=config,
             events=scenario.schedule,
         )
@@ -124,13 +125,16 @@ def build_world(scenario: Scenario, *, record_every: int = 1) -> World:
         raise ScenarioError(f"{scenario.source or scenario.name}: {exc}") from None
 
 
-def headless_recording(scenario: Scenario, engine: str = "world", record_every: int = 1) -> Recording:
+def headless_recording(
+    scenario: Scenario, engine: str = "world", record_every: int = 1, law=None
+) -> Recording:
     """Simulate ``scenario`` without any output; the recording of a sweep run.
 
     ``engine`` is one of :data:`ENGINES`: ``"world"`` runs the MuJoCo world
     of :func:`build_world`; ``"kinematic"`` the eq.-(1) rollout of
     :func:`controllers.rollout.rollout` at ``ctrl_dt``, with the cells of the
-    recorded samples, packed as a :class:`~sim.world.Recording`.
+    recorded samples, packed as a :class:`~sim.world.Recording`.  ``law`` is
+    a controller to run instead of the scenario's (tests feed it broken laws).
 
     Examples
     --------
@@ -141,7 +145,7 @@ def headless_recording(scenario: Scenario, engine: str = "world", record_every: 
     (3, True)
     """
     if engine == "world":
-        world = build_world(scenario, record_every=record_every)
+        world = build_world(scenario, record_every=record_every, law=law)
         until = (
             Convergence.of(scenario).hook(world, record_every) if scenario.run.until == "converged" else None
         )
@@ -155,11 +159,12 @@ def headless_recording(scenario: Scenario, engine: str = "world", record_every: 
     steps = control_steps(run.duration, run.ctrl_dt)
     t0 = time.perf_counter()
     schedule = scenario.schedule
+    law = scenario.controller.make(env) if law is None else law
     ro = rollout(
         env,
         x0,
         r,
-        scenario.controller.make(env),
+        law,
         steps=steps,
         dt=run.ctrl_dt,
         density=density,
@@ -197,7 +202,7 @@ def headless_recording(scenario: Scenario, engine: str = "world", record_every: 
         coverage=ro.coverage[keep],
         cell_areas=np.asarray(areas, dtype=float).reshape(len(keep), len(r)),
         neighbours=tuple(nbs),
-        controller=repr(scenario.controller.make(env)),
+        controller=repr(law),
         wall_seconds=time.perf_counter() - t0,
         sensing="analytic",
         rays=0,
