@@ -53,11 +53,11 @@ def make(kind: str, params: dict | None = None):
     Examples
     --------
     >>> make("visibility-power", {"gain": 2.0})
-    VisibilityPowerController(gain=2.0, max_speed=inf, max_turn_rate=1.0, unlimited=False, line_search=False, max_halvings=8, slide=True, escape=True, take_turns=True, max_step=0.25)
+    VisibilityPowerController(gain=2.0, max_speed=inf, max_turn_rate=1.0, unlimited=False, line_search=False, max_halvings=8, slide=True, escape=False, take_turns=True, max_step=0.25, reversal='slide')
     >>> make("visibility-power", {"gian": 2.0})
     Traceback (most recent call last):
     ...
-    sim.errors.InvalidParameter: controller 'visibility-power': unknown parameter 'gian'; known: gain, max_speed, max_turn_rate, unlimited, line_search, max_halvings, slide, escape, take_turns, max_step
+    sim.errors.InvalidParameter: controller 'visibility-power': unknown parameter 'gian'; known: gain, max_speed, max_turn_rate, unlimited, line_search, max_halvings, slide, escape, take_turns, max_step, reversal
     """
     cls = controller_class(kind)
     params = dict(params or {})

@@ -28,12 +28,14 @@ from sim.geometry.visibility import Visibility, visibility
 from sim.io import is_infinity
 
 __all__ = [
+    "REVERSALS",
     "Controller",
     "LocalView",
     "announced",
     "as_limit",
     "check_gains",
     "check_map_law",
+    "check_reversal",
     "check_view",
     "communication_neighbours",
     "covered_area_gradient",
@@ -43,8 +45,10 @@ __all__ = [
     "local_views",
     "project_at_boundary",
     "require_map",
+    "slide_on_reversal",
     "validate_robots",
     "view_reach",
+    "with_commands",
 ]
 
 
@@ -106,6 +110,10 @@ class LocalView:
         announces nothing.
     free : bool
         What the robot itself announced in that round (``False`` without one).
+    last_command : ndarray, shape (2,), or None
+        The velocity the robot held over the last control period: its own command, which it
+        knows without sensing anything (:func:`with_commands`); ``None`` when the caller does
+        not say.
 
     Whether x_i lies on ∂A, and the tangent there (eqs. 30-31), is read from
     the robot's own visibility polygon: a robot on ∂A is a vertex of VP_i,
@@ -130,6 +138,7 @@ class LocalView:
     clearance: float = 0.0
     neighbour_free: tuple = ()
     free: bool = False
+    last_command: np.ndarray | None = None
 
 
 class Controller(Protocol):
@@ -306,6 +315,63 @@ def _heard(view: LocalView, neighbour_free: tuple, free: bool) -> LocalView:
     out = object.__new__(LocalView)
     out.__dict__.update(view.__dict__, neighbour_free=neighbour_free, free=free)
     return out
+
+
+def with_commands(views: Sequence[LocalView], commands) -> list[LocalView]:
+    """The views with each robot's last command, ``commands[view.index]`` (rows by robot id).
+
+    Examples
+    --------
+    >>> env = Environment([(0, 0), (4, 0), (4, 4), (0, 4)])
+    >>> views = with_commands(local_views(env, [(1, 1), (3, 3)], [0.5, 0.5]), np.array([[1.0, 0.0], [0.0, 0.0]]))
+    >>> views[0].last_command.tolist(), views[1].last_command.tolist()
+    ([1.0, 0.0], [0.0, 0.0])
+    """
+    held = np.asarray(commands, dtype=float)
+    out = []
+    for v in views:
+        copy = object.__new__(LocalView)
+        copy.__dict__.update(v.__dict__, last_command=held[v.index].copy())
+        out.append(copy)
+    return out
+
+
+REVERSALS = ("slide", "hold")
+"""A gradient law's ``reversal``: slide along a kink of H (:func:`slide_on_reversal`), or hold the
+sampled command across it (plain sample-and-hold)."""
+
+
+def check_reversal(owner: str, value) -> None:
+    """A law's ``reversal`` is one of :data:`REVERSALS`; :class:`~sim.errors.InvalidParameter` otherwise."""
+    if value not in REVERSALS:
+        raise InvalidParameter(owner, "reversal", f"must be one of {REVERSALS}, got {value!r}")
+
+
+def slide_on_reversal(u: np.ndarray, last: np.ndarray | None) -> np.ndarray:
+    """The sampled command at a kink of H: ``u`` unless it turns by more than 90° from ``last``.
+
+    A command that reverses between two periods has stepped over a kink of H, where
+    ∂H/∂x_i jumps (a frontier of VP_i sweeping a wall as x_i crosses the extension of a wall
+    edge through a reflex vertex).  The continuous flow does not cross such a kink back and
+    forth: it slides along it (its Filippov solution), or stops where the two one-sided
+    gradients oppose.  So the robot takes the part of ``u`` normal to the jump
+    n ∝ û − l̂: u − (u·n) n, which still has u·(u − (u·n) n) ≥ 0 (dH/dt ≥ 0, eq. 32, is kept)
+    and is 0 when ``u`` is the exact reverse of ``last``.  Without a reversal ``u`` is kept.
+
+    Examples
+    --------
+    >>> slide_on_reversal(np.array([1.0, -2.0]), np.array([1.0, 2.0])).tolist()  # slides along y = const
+    [1.0, 0.0]
+    >>> slide_on_reversal(np.array([-2.0, 0.0]), np.array([1.0, 0.0])).tolist()  # a kink maximum: stop
+    [0.0, 0.0]
+    >>> slide_on_reversal(np.array([1.0, 0.5]), np.array([1.0, 0.0])).tolist()  # no reversal
+    [1.0, 0.5]
+    """
+    if last is None or not float(u @ last) < 0.0:
+        return u
+    jump = u / math.hypot(*u) - last / math.hypot(*last)
+    n = jump / math.hypot(*jump)
+    return u - (u @ n) * n
 
 
 def view_reach(controller, period: float, r_max: float) -> float:

@@ -51,10 +51,12 @@ import numpy as np
 from controllers.base import (
     LocalView,
     check_map_law,
+    check_reversal,
     covered_area_gradient,
     limit_speed,
     project_at_boundary,
     require_map,
+    slide_on_reversal,
 )
 from sim.geometry.environment import Environment
 from sim.geometry.geodesic import (
@@ -79,6 +81,10 @@ class GeodesicPowerController:
         Positive speed limit (length units per second), the direction kept; ``inf``, the default, for none.
     env : Environment
         The map of A (geodesic distances need it).  Required when called.
+    reversal : str
+        How the sampled law meets a kink of H_g, as the paper's law does
+        (:class:`controllers.visibility_power.VisibilityPowerController`): ``"slide"``
+        (:func:`controllers.base.slide_on_reversal`) or ``"hold"``.
 
     Examples
     --------
@@ -93,9 +99,11 @@ class GeodesicPowerController:
     gain: float = 1.0
     max_speed: float = math.inf
     env: Environment | None = None
+    reversal: str = "slide"
 
     def __post_init__(self):
         check_map_law(self)
+        check_reversal(type(self).__name__, self.reversal)
 
     def gradient(self, view: LocalView) -> np.ndarray:
         """∂H_g/∂x_i from robot i's local view, by (G) of ``sim.geometry.geodesic`` (H_g a fraction of A)."""
@@ -127,4 +135,5 @@ class GeodesicPowerController:
 
     def __call__(self, view: LocalView) -> np.ndarray:
         g = covered_area_gradient(view, self.gradient(view))
-        return limit_speed(project_at_boundary(view, g), self.gain, self.max_speed)
+        u = limit_speed(project_at_boundary(view, g), self.gain, self.max_speed)
+        return slide_on_reversal(u, view.last_command) if self.reversal == "slide" else u

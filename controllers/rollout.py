@@ -14,7 +14,14 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from controllers.base import announced, effective_radii, local_views, validate_robots, view_reach
+from controllers.base import (
+    announced,
+    effective_radii,
+    local_views,
+    validate_robots,
+    view_reach,
+    with_commands,
+)
 from controllers.events import FAIL, RobotEvent, Schedule
 from sim.errors import InvalidParameter
 from sim.geometry.environment import Environment
@@ -224,10 +231,10 @@ def rollout(
     xs = [x.copy()]
     hs = [coverage(env, x, r, density, vis)]
     reach = view_reach(controller, dt, float(effective_radii(env, r).max()))
+    u = np.zeros((len(x), 2))  # each robot's last command, as the world holds it
     for k in range(steps):
-        views = announced(
-            controller, local_views(env, x, r, density, visibilities=vis, period=dt, clock=k, reach=reach)
-        )
+        views = local_views(env, x, r, density, visibilities=vis, period=dt, clock=k, reach=reach)
+        views = announced(controller, with_commands(views, u))
         u = np.array([controller(v) for v in views]).reshape(-1, 2)
         step = dt * u
         x = np.array([clip_step(env, xi, si) for xi, si in zip(x, step, strict=True)])
@@ -258,6 +265,7 @@ def _rollout_events(env, x, r, controller, steps, dt, density, schedule: Schedul
     vis = [visibility(env, p) for p in x]
     fire(0, x, vis)
     xs, hs, lives = [x.copy()], [h_of(x, vis)], [alive.copy()]
+    held = np.zeros((len(x), 2))  # each robot's last command (0 out of play), as the world holds it
     for s in range(steps):
         fire(s, x, vis)
         live = np.flatnonzero(alive)
@@ -273,11 +281,11 @@ def _rollout_events(env, x, r, controller, steps, dt, density, schedule: Schedul
                 )
                 for i, v in zip(live, views, strict=True)
             ]
-            views = announced(controller, views)
-            x = x.copy()
+            views = announced(controller, with_commands(views, held))
+            x, held = x.copy(), np.zeros_like(held)
             for i, v in zip(live, views, strict=True):
-                u = np.asarray(controller(v), dtype=float).reshape(2)
-                x[i] = clip_step(env, x[i], dt * u)
+                held[i] = np.asarray(controller(v), dtype=float).reshape(2)
+                x[i] = clip_step(env, x[i], dt * held[i])
             vis = [visibility(env, p) for p in x]
         fire(s + 1, x, vis)
         xs.append(x.copy())

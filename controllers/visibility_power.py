@@ -109,10 +109,12 @@ from controllers.base import (
     LocalView,
     as_limit,
     check_gains,
+    check_reversal,
     covered_area_gradient,
     limit_speed,
     local_views,
     project_at_boundary,
+    slide_on_reversal,
 )
 from controllers.local_check import (
     ESCAPE_PULL,
@@ -402,6 +404,14 @@ class VisibilityPowerController:
         With the line search, a step is at most min(period·max_speed,
         max_step·r_i): with no speed limit, this fraction of the robot's radius
         is what bounds a step, and so how far the robots must hear.
+    reversal : str
+        What a sampled command does when it turns by more than 90° from the one
+        the robot held last period (the view's ``last_command``): it stepped over
+        a kink of H.  ``"slide"`` (the default, a sampling choice like the
+        turn-rate cap): keep the part normal to the jump, as the continuous
+        (Filippov) flow slides along the kink or stops at it
+        (:func:`controllers.base.slide_on_reversal`); ``"hold"``: the plain
+        sample-and-hold of eq. (29), which steps back and forth across the kink.
 
     Examples
     --------
@@ -432,6 +442,7 @@ class VisibilityPowerController:
     escape: bool = False
     take_turns: bool = True
     max_step: float = 0.25
+    reversal: str = "slide"
 
     def __post_init__(self):
         name = type(self).__name__
@@ -443,6 +454,7 @@ class VisibilityPowerController:
         for key in ("line_search", "slide", "escape", "take_turns"):
             if not isinstance(getattr(self, key), bool):
                 raise InvalidParameter(name, key, f"must be true or false, got {getattr(self, key)!r}")
+        check_reversal(name, self.reversal)
         if isinstance(self.max_halvings, bool) or not isinstance(self.max_halvings, int):
             raise InvalidParameter(name, "max_halvings", f"must be a whole number, got {self.max_halvings!r}")
         if not 0 <= self.max_halvings <= 60:
@@ -462,7 +474,7 @@ class VisibilityPowerController:
         u = self._command(view, g, reach)
         if self.escape and _negligible(g, view):
             return self._escape(view, neighbourhood(view, 0.0, self.unlimited), self.max_speed)
-        return u
+        return slide_on_reversal(u, view.last_command) if self.reversal == "slide" else u
 
     def communication_reach(self, period: float, r_max: float) -> float:
         """How far beyond r_i + R_max (eq. 12) each robot must hear: what one step of each can add.

@@ -36,7 +36,7 @@ import time
 
 import numpy as np
 
-from controllers.base import announced, effective_radii, local_views, view_reach
+from controllers.base import announced, effective_radii, local_views, view_reach, with_commands
 from sim.envs.observation import SPEED_FRACTION, Layout, encode
 from sim.errors import InvalidInput, InvalidParameter, WorldError
 from sim.experiments import Scenario, build_world, load_scenario
@@ -267,7 +267,8 @@ class CoverageEngine:
                         )
                         for i, v in zip(live, views, strict=True)
                     ]
-                # and the law's second message round, as World.step serves it
+                # each robot's last command and the law's second message round, as World.step serves them
+                views = with_commands(views, self.held.u)
                 for i, v in zip(live, announced(self.law, views), strict=True):
                     self._views[i] = v
         return self._views

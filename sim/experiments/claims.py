@@ -100,9 +100,15 @@ class Loaded:
     metrics: dict
 
     @classmethod
-    def of(cls, out, task) -> Loaded:
+    def of(cls, out, task, envs: dict | None = None) -> Loaded:
+        """The stored run of ``task`` under ``out``; ``envs`` caches environments by file content
+        (the runs of one environment share it, and loading one costs more than its recording)."""
         d = out / "runs" / task.key
-        env = Environment.from_file(d / "environment.json")
+        text = (d / "environment.json").read_bytes()
+        envs = {} if envs is None else envs
+        if text not in envs:
+            envs[text] = Environment.from_file(d / "environment.json")
+        env = envs[text]
         return cls(task, env, Recording.load(d / "trajectory.npz", env), read_json(d / "metrics.json"))
 
     @property
@@ -137,6 +143,17 @@ class Context:
             return np.array([geodesic_coverage(run.env, p, run.rec.radii) for p in run.rec.positions])
 
         return self.memo(("H_g", role), series)
+
+    def geodesic_final(self, role: str) -> float:
+        """H_g at the last record of ``role``'s run (from the series if it was already computed)."""
+        if ("H_g", role) in self._memo:
+            return float(self._memo["H_g", role][-1])
+        run = self.one(role)
+        return float(
+            self.memo(
+                ("H_g end", role), lambda: geodesic_coverage(run.env, run.rec.positions[-1], run.rec.radii)
+            )
+        )
 
 
 @dataclass(frozen=True)

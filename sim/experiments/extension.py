@@ -6,7 +6,7 @@ reported like the others but left out of the count of reproduced paper
 claims.  The paper's law guarantees a local maximum of H (Theorem 1); from a
 packed start most robots begin with their discs inside the union of their
 neighbours', contribute nothing and get u = 0.  This study runs the robots of
-each bundled study (their radii and their law, on local data only: the
+studies 3, 4 and 5 (their radii and their law, on local data only: the
 certified line search of :mod:`controllers.local_check`) from two packed
 starts on its environment,
 
@@ -48,20 +48,21 @@ __all__ = [
     "packed_start",
 ]
 
-EXTENSION_STUDIES = ("study1", "study3", "study4", "study5")
-"""The studies whose robots and environments the extension study uses (one per bundled environment)."""
+EXTENSION_STUDIES = ("study3", "study4", "study5")
+"""The studies whose robots and environments the extension study uses (one per bundled paper
+environment but study 1's hall).
+
+.. versionchanged:: 0.2.0
+   Study 1 left: its 30 robots taking turns under the certified step for 4 durations (140 s)
+   cost 40 % of the full reproduction's run time (380 of 940 core-seconds)."""
 
 QUICK_STUDIES = ("study3",)
 """In quick mode only these (4 runs)."""
 
 STARTS = ("depot", "corner")
 
-CAP = 2.0
-"""A run's cap is this many times its study's duration (packed starts take turns for longer).
-
-.. versionchanged:: 0.2.0
-   2, was 4: the certified step's study-1 runs at 4 durations (140 s of 30 robots taking turns)
-   cost more than the rest of the full reproduction together."""
+CAP = 4.0
+"""A run's cap is this many times its study's duration (packed starts take turns for longer)."""
 
 
 def packed_start(env: Environment, n: int, spacing: float, anchor) -> list[list[float]]:
@@ -243,7 +244,7 @@ def extension_study() -> Study:
         roles,
         claims,
         None,
-        "the robots and law of studies 1, 3, 4 and 5 on their environments, released packed "
+        "the robots and law of studies 3, 4 and 5 on their environments, released packed "
         "(depot: around the study's first start; corner: in the corner of A nearest its bounding box's "
         "lower left), the law on local data only",
         "two packed starts fixed by rule (sim.experiments.extension), before any run",

@@ -251,13 +251,15 @@ CHATTER_CAUSE = (
     "reflex vertex, or a disc's arc meets a wall or another disc.  The continuous flow stops at such a "
     "maximum or slides along the kink; its sampled version holds u_i for ctrl_dt and overshoots it by up "
     "to the speed times ctrl_dt, so a robot at a kink maximum can keep stepping across it, a period-2 "
-    "oscillation (Theorem 1's discretisation error, the drawdown of the convergence rows).  It shrinks "
-    "with ctrl_dt: compare each run with its τ/2 and τ/4 reruns in the table above."
+    "oscillation (Theorem 1's discretisation error, the drawdown of the convergence rows); the default "
+    '`reversal = "slide"` follows the kink instead, as the continuous flow does.  The τ/2 and τ/4 '
+    "reruns are recorded every 2 or 4 periods and not judged (n/a): chatter at the period does not "
+    "show in such records."
 )
 
 
 def _chatter(report: dict) -> list[str]:
-    rows = [(name, c) for name, s in report["studies"].items() for c in s.get("chattering", [])]
+    rows = [(name, c) for name, s in report["studies"].items() for c in s["chattering"] or []]
     if not rows:
         return ["No robot of the bundled runs chatters (`sim.experiments.chatter`).", ""]
     lines = [
@@ -282,8 +284,11 @@ def _runs(report: dict) -> list[str]:
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, s in report["studies"].items():
-        chat = ", ".join(str(c["robot"]) for c in s["chattering"]) or "none"
-        end = ", ".join(map(str, s["chattering_at_end"])) or "none"
+        if s["chattering"] is None:  # records every few periods: chatter at the period does not show
+            chat = end = "n/a"
+        else:
+            chat = ", ".join(str(c["robot"]) for c in s["chattering"]) or "none"
+            end = ", ".join(map(str, s["chattering_at_end"])) or "none"
         lines.append(
             f"| {name} | {s['initial_coverage']:.4f} | {s['final_coverage']:.4f} | {s['max_coverage']:.4f} | "
             f"{percent(s['ratio'])} | {max(0.0, -s['min_step']):.1e} | {s['drawdown']:.1e} | {chat} | {end} | "

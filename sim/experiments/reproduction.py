@@ -179,10 +179,12 @@ def _unique(plans: list[Planned]) -> list[RunTask]:
 # -- judging --------------------------------------------------------------------------------------------
 
 
-def _context(out: Path, tasks: dict, label: str, trial: int | None, cache: dict) -> Context:
+def _context(out: Path, tasks: dict, label: str, trial: int | None, cache: dict, envs: dict) -> Context:
+    """The loaded runs of one reconstruction; ``cache`` holds them by task key, ``envs`` their maps."""
+
     def load(task):
         if task.key not in cache:
-            cache[task.key] = Loaded.of(out, task)
+            cache[task.key] = Loaded.of(out, task, envs)
         return cache[task.key]
 
     return Context({role: [load(t) for t in ts] for role, ts in tasks.items()}, label, trial)
@@ -190,6 +192,7 @@ def _context(out: Path, tasks: dict, label: str, trial: int | None, cache: dict)
 
 def _run_summary(run: Loaded) -> dict:
     cov = run.coverage
+    every_step = run.task.record_every == 1
     steps = max(1, round(float(run.rec.times[-1]) / float(run.metrics["ctrl_dt"])))
     return {
         "key": run.task.key,
@@ -206,8 +209,9 @@ def _run_summary(run: Loaded) -> dict:
         "robots": len(run.rec.radii),
         "controller": run.rec.controller,
         "drawdown": drawdown(cov),
-        "chattering": [dataclasses.asdict(c) for c in chatter_of(run.rec)],
-        "chattering_at_end": [c.robot for c in chatter_at_end(run.rec)],
+        # chatter at the control period shows only in records of every period (sim.experiments.chatter)
+        "chattering": [dataclasses.asdict(c) for c in chatter_of(run.rec)] if every_step else None,
+        "chattering_at_end": [c.robot for c in chatter_at_end(run.rec)] if every_step else None,
     }
 
 
@@ -235,12 +239,13 @@ def _section(study: Study, mode: Mode) -> dict:
 def _judge(out: Path, plans: list[Planned], mode: Mode) -> tuple[dict, dict]:
     """The report's claims, sections and run summaries, and the material of the figures."""
     cache: dict = {}
+    envs: dict = {}
     report: dict = {"claims": [], "sections": {}, "studies": {}}
     material: dict = {"runs": {}, "trial_summaries": {}, "contexts": {}}
     for plan in plans:
         study = plan.study
-        ctx = _context(out, plan.main, study.name, None, cache)
-        trials = [_context(out, t, study.name, k, cache) for k, t in enumerate(plan.trials)]
+        ctx = _context(out, plan.main, study.name, None, cache, envs)
+        trials = [_context(out, t, study.name, k, cache, envs) for k, t in enumerate(plan.trials)]
         section = _section(study, mode)
         rule = (
             {} if section["trials"] is None else {k: v for k, v in section["trials"].items() if k != "count"}

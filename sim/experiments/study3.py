@@ -114,7 +114,7 @@ def _h_and_hg(ctx: Context) -> dict:
 
     def both(role):
         run = ctx.one(role)
-        return {"H": float(run.coverage[-1]), "H_g": float(ctx.geodesic_series(role)[-1])}
+        return {"H": float(run.coverage[-1]), "H_g": ctx.geodesic_final(role)}
 
     return ctx.memo("h-and-hg", lambda: {"ours": both("ours"), "geodesic": both("geodesic")})
 
@@ -160,11 +160,10 @@ def _tessellation(ctx: Context) -> Outcome:
 
 
 def _study3_summary(ctx: Context) -> dict:
-    return {
-        "h_and_hg": _h_and_hg(ctx),
-        "tessellation_seconds": _costs(ctx),
-        "geodesic_series": {role: ctx.geodesic_series(role).tolist() for role in ("ours", "geodesic")},
-    }
+    out = {"h_and_hg": _h_and_hg(ctx), "tessellation_seconds": _costs(ctx)}
+    if ctx.trial is None:  # Fig. 14 draws the bundled series only
+        out["geodesic_series"] = {role: ctx.geodesic_series(role).tolist() for role in ("ours", "geodesic")}
+    return out
 
 
 IDLE_SOURCE = (

@@ -347,7 +347,11 @@ def _swept(env: Environment, point, arrays: _Arrays):
         raise InvalidInput(f"point ({x!r}, {y!r}) has a non-finite coordinate")
     if not in_closed_domain(x, y, arrays.vertices, arrays.nxt, arrays.tol):
         raise InvalidInput(f"point ({x!r}, {y!r}) is outside the environment {env.name!r}")
-    pts, labels, first_v, last_v = sweep(x, y, arrays.vertices, arrays.nxt, arrays.prv, arrays.tol)
+    try:
+        pts, labels, first_v, last_v = sweep(x, y, arrays.vertices, arrays.nxt, arrays.prv, arrays.tol)
+    except ZeroDivisionError:
+        # a point an ulp from a vertex, along a wall: translated to it, the two vertices round to one
+        pts = ()
     if len(pts) < 3:
         pts, labels, first_v, last_v = _swept_beside(env, x, y, arrays)
     return x, y, pts, labels, first_v, last_v
@@ -378,7 +382,8 @@ def _swept_beside(env: Environment, x: float, y: float, arrays: _Arrays):
     """The sweep about a point of A a hair beside (x, y), which counts as on ∂A but sees nothing.
 
     A point within round-off of a reflex vertex of ∂A (a robot a few ulps below a door jamb)
-    passes the on-boundary test while the sweep from it finds no sector.  Its visibility is
+    passes the on-boundary test while the sweep from it finds no sector; a point an ulp from a
+    vertex along a wall makes the sweep divide by a zero-length edge.  Its visibility is
     the limit of its neighbours' on its own side of the walls: the sweep is taken about the
     point moved 2, 20 or 200 times the on-boundary tolerance straight away from the nearest
     point of ∂A (into A), or failing that in one of eight directions, the first that lies
@@ -397,7 +402,12 @@ def _swept_beside(env: Environment, x: float, y: float, arrays: _Arrays):
             qx, qy = x + scale * arrays.tol * dx, y + scale * arrays.tol * dy
             if not shapely.contains_xy(env.polygon, qx, qy):
                 continue
-            pts, labels, first_v, last_v = sweep(qx, qy, arrays.vertices, arrays.nxt, arrays.prv, arrays.tol)
+            try:
+                pts, labels, first_v, last_v = sweep(
+                    qx, qy, arrays.vertices, arrays.nxt, arrays.prv, arrays.tol
+                )
+            except ZeroDivisionError:
+                continue
             if len(pts) >= 3:
                 return pts, labels, first_v, last_v
     raise InvalidInput(f"visibility of point ({x!r}, {y!r}) is degenerate in {env.name!r}")

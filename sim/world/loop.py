@@ -56,7 +56,7 @@ from pathlib import Path
 import numpy as np
 import shapely
 
-from controllers.base import announced, local_views, view_reach
+from controllers.base import announced, local_views, view_reach, with_commands
 from controllers.events import FAIL, RobotEvent, Schedule
 from sim.errors import InvalidParameter, InvalidRobots, RunFailure, WorldError
 from sim.geometry import Density, Environment, cells, coverage, effective_radii, max_coverage
@@ -350,6 +350,7 @@ class World:
         mujoco.mj_forward(self.model, self.data)
         self.steps = 0
         self._first_warning = {}
+        self._held = np.zeros((self.n, 2))  # each robot's last command u_i (its own, known to it)
         self.alive = self.schedule.initial_alive()
         self._fired: list[FiredEvent] = []
 
@@ -498,6 +499,7 @@ class World:
         t2 = time.perf_counter()
         self.data.ctrl[self._act] = u
         self.data.qvel[self._vadr] = u  # the robot moves at u from the start of the period (step 5)
+        self._held = u
         before = [w.number for w in self.data.warning]
         for _ in range(self.config.n_substeps):
             start = self.positions
@@ -539,7 +541,7 @@ class World:
                 )
                 for i, v in zip(live, views, strict=True)
             ]
-        views = announced(self.controller, views)
+        views = announced(self.controller, with_commands(views, self._held))
         for i, view in zip(ids, views, strict=True):
             ui = np.asarray(self.controller(view), dtype=float)
             if ui.shape != (2,) or not np.isfinite(ui).all():

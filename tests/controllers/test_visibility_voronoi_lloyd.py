@@ -1,4 +1,4 @@
-"""The Lu, Choi & Wang (2011) baseline: Lloyd's law on the visibility-based Voronoi diagram.
+"""The Lu, Choi & Wang (2011) baseline, after Kantaros et al.'s description: Lloyd's law on the visibility-based Voronoi diagram.
 
 The oracle is a raster of the cell built from the definition alone: a grid point q belongs to V_i iff
 the segment x_i q lies in A (shapely ``covered_by``, not the project's visibility code) and no robot j

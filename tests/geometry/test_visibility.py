@@ -11,6 +11,7 @@ import pytest
 from hypothesis import find, given, settings
 from shapely.geometry import Point
 
+from sim.experiments.scenario import ASSETS
 from sim.geometry.environment import Environment
 from sim.geometry.visibility import visibility, visibility_polygon
 from tests.support import oracle
@@ -273,3 +274,21 @@ def test_visibility_beside_a_jog_of_an_ulp_matches_the_oracle():
         vp = visibility_polygon(env, p)
         # both exact; shapely rounds each overlay vertex once
         assert vp.area == pytest.approx(oracle.visibility_polygon(env, p)[0].area, rel=1e-9, abs=1e-12)
+
+
+@pytest.mark.parametrize("name", ["study1", "study3", "study4", "study5", "office"])
+def test_an_ulp_from_a_vertex_along_a_wall_the_sweep_answers(name):
+    """A robot can stop an ulp from a corner, along a wall (a flipped law drove one of study 3's to
+    (0, 2.4999999999999996), beside the vertex (0, 2.5)): translated to it, the two vertices round
+    to one and the sweep divided by zero.  Every such point of the bundled maps now has a VP, inside
+    A and of positive area (its area may jump from the vertex's: at a reflex vertex it does)."""
+    env = Environment.from_file(ASSETS / "environments" / f"{name}.json")
+    for ring in (env.outer, *env.holes):
+        for k, v in enumerate(ring):
+            for w in (ring[k - 1], ring[(k + 1) % len(ring)]):
+                p = np.nextafter(v, w)
+                if not env.contains(p):
+                    continue
+                vp = visibility_polygon(env, p)
+                # 1e-9 |A|: far above the exact areas' round-off, far below any visible region
+                assert 0 < vp.area <= env.area * (1 + 1e-9), (name, k, p.tolist())
