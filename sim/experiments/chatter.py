@@ -209,8 +209,9 @@ def chattering_robots(times, positions, cell_areas, area: float, *, alive=None, 
     return [c.robot for c in find_chatter(times, positions, cell_areas, area, alive=alive, scale=scale)]
 
 
-def chatter_of(recording: Recording) -> list[Chatter]:
-    """:func:`find_chatter` of a recording, on its map's diameter, with its robots in play."""
+def chatter_of(recording: Recording, since: float | None = None) -> list[Chatter]:
+    """:func:`find_chatter` of a recording, on its map's diameter and its robots' lengths, with its
+    robots in play (the windows from ``since`` on)."""
     rec = recording
     return find_chatter(
         rec.times,
@@ -219,6 +220,7 @@ def chatter_of(recording: Recording) -> list[Chatter]:
         rec.env.area,
         alive=rec.alive,
         scale=rec.env.diameter,
+        since=since,
         lengths=robot_lengths(rec),
     )
 
@@ -230,19 +232,9 @@ def robot_lengths(recording: Recording) -> np.ndarray:
 
 def chatter_at_end(recording: Recording) -> list[Chatter]:
     """The robots still chattering in the run's last window (the last :data:`CHATTER_WINDOW` seconds)."""
-    rec = recording
-    if not len(rec.times):
+    if not len(recording.times):
         return []
-    return find_chatter(
-        rec.times,
-        rec.positions,
-        rec.cell_areas,
-        rec.env.area,
-        alive=rec.alive,
-        scale=rec.env.diameter,
-        since=float(rec.times[-1]) - CHATTER_WINDOW,
-        lengths=robot_lengths(rec),
-    )
+    return chatter_of(recording, since=float(recording.times[-1]) - CHATTER_WINDOW)
 
 
 def chattering_robots_of(recording: Recording) -> list[int]:
