@@ -60,10 +60,11 @@ CHECK = "check"
 BY_CONSTRUCTION = "by-construction"
 
 MONOTONE_TOL = 1e-6
-"""Largest fall of H between two records still read as non-decreasing, for the rows of the extension
-that certifies its steps (:mod:`controllers.local_check`): H is computed exactly (true arcs), to ~1e-12,
-and a certified run falls by at most ~1e-15 between records, physics included.  The paper's law is
-sampled, so its rows are :func:`convergence_claim` instead.
+"""Largest fall of H between two records still read as non-decreasing (the rows of the extension that
+certifies its steps, :mod:`controllers.local_check`), and the least rise read as a rise (the failure
+extension's recovery): H is computed exactly (true arcs), to ~1e-12, and a certified run falls by at
+most ~1e-15 between records, physics included.  The paper's law is sampled, so its rows are
+:func:`convergence_claim` instead.
 """
 
 FULL_PERCENT = 0.995

@@ -74,11 +74,6 @@ class Mode:
     def quick(self) -> bool:
         return self.name == "quick"
 
-    @property
-    def refinements(self) -> tuple[int, ...]:
-        """The m of the convergence rows' reruns at ctrl_dt τ/m: τ/2 (quick), τ/2 and τ/4 (full)."""
-        return (2,) if self.quick else (2, 4)
-
     def fixed(self, scenario, long: bool) -> dict:
         """The overrides every run of a role gets in this mode."""
         if not self.quick:
